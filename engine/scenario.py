@@ -113,14 +113,17 @@ class ScenarioRun:
     elapsed_s: float
 
 
-def run_scenario(scenario: Scenario, n_profiles: int = 1, histories: bool = True) -> ScenarioRun:
+def run_scenario(scenario: Scenario, n_profiles: int = 1, histories: bool = True,
+                 first_profile: int = 0) -> ScenarioRun:
     """Build the model and road, integrate, and reduce to factors.
 
-    With ``histories=False`` only the :class:`Envelope` is kept (bounded memory; for batches).
+    Random roads use the profiles ``first_profile .. first_profile + n_profiles - 1`` of the
+    seed (each depends only on the seed and its index). With ``histories=False`` only the
+    :class:`Envelope` is kept (bounded memory; for batches).
     """
     start = time.perf_counter()
     model = build_bridge_model(scenario.bridge)
-    road = build_road(scenario, model, n_profiles)
+    road = build_road(scenario, model, n_profiles, first_index=first_profile)
     integrator = scenario.make_integrator()
     if histories:
         result = simulate(model, scenario.vehicle, scenario.speed, road, scenario.approach, integrator)
