@@ -128,32 +128,44 @@ def factor_names(model: BridgeModel) -> list[str]:
     return names + [f"HDAF{j + 1}" for j in range(supports)] + [f"FHDAF{j + 1}" for j in range(supports)]
 
 
-def amplification_factors(model: BridgeModel, envelope: Envelope, static: StaticEnvelope) -> Factors:
-    """Every factor of SPEC §5 from the dynamic :class:`Envelope` and the :class:`StaticEnvelope`."""
+def factor_values(model: BridgeModel, moment_max: np.ndarray, moment_min: np.ndarray,
+                  static: StaticEnvelope) -> dict[str, np.ndarray]:
+    """Every factor of SPEC §5 (name → (n_p,), dimensionless), in :func:`factor_names` order.
+
+    ``moment_max`` / ``moment_min``: (n_p, n_nodes) largest / smallest total moment at each
+    node over the crossing (N·m, sagging positive).
+    """
     x = model.x_nodes
-    m_max, m_min = envelope.moment_max, envelope.moment_min        # (n_p, n_nodes)
     values: dict[str, np.ndarray] = {}
-    sections: dict[str, SectionResult] = {}
     single = len(model.bridge.spans) == 1
     hogging = [s for s in model.sections if s.kind == "hogging"]
     for s in model.sections:
         if s.kind == "sagging":
             static_max = float(static.moment_max[s.node])
-            total = m_max[:, s.node]
             in_region = (x >= s.region[0] - 1e-9) & (x <= s.region[1] + 1e-9)
-            full = m_max[:, in_region].max(axis=1)
             i = s.name[1:]
-            values["DAF" if single else f"SDAF{i}"] = total / static_max
-            values["FDAF" if single else f"FSDAF{i}"] = full / static_max
+            values["DAF" if single else f"SDAF{i}"] = moment_max[:, s.node] / static_max
+            values["FDAF" if single else f"FSDAF{i}"] = moment_max[:, in_region].max(axis=1) / static_max
         else:
             static_max = float(-static.moment_min[s.node])
-            total = -m_min[:, s.node]
-            full = -m_min.min(axis=1)
             j = "" if len(hogging) == 1 else s.name[1:]
-            values[f"HDAF{j}"] = total / static_max
-            values[f"FHDAF{j}"] = full / static_max
+            values[f"HDAF{j}"] = -moment_min[:, s.node] / static_max
+            values[f"FHDAF{j}"] = -moment_min.min(axis=1) / static_max
+    return {name: values[name] for name in factor_names(model)}
+
+
+def amplification_factors(model: BridgeModel, envelope: Envelope, static: StaticEnvelope) -> Factors:
+    """Every factor of SPEC §5 from the dynamic :class:`Envelope` and the :class:`StaticEnvelope`."""
+    x = model.x_nodes
+    m_max, m_min = envelope.moment_max, envelope.moment_min        # (n_p, n_nodes)
+    values = factor_values(model, m_max, m_min, static)
+    sections: dict[str, SectionResult] = {}
+    for s in model.sections:
+        if s.kind == "sagging":
+            static_max, total = float(static.moment_max[s.node]), m_max[:, s.node]
+        else:
+            static_max, total = float(-static.moment_min[s.node]), -m_min[:, s.node]
         sections[s.name] = SectionResult(s, static_max, total, 0.0 - envelope.deflection_min[:, s.node] + 0.0)
-    values = {name: values[name] for name in factor_names(model)}
     result = Factors(
         values=values, sections=sections,
         max_total_sagging=m_max.max(axis=1), max_total_sagging_x=x[np.argmax(m_max, axis=1)],

@@ -58,12 +58,83 @@ class Block:
         return self.y_v.shape[0]
 
 
-BLOCK_STEPS = 32  # steps per block on the deck: small working set (measured fastest for 1 to 100 profiles)
+BLOCK_STEPS = 32  # most steps per block on the deck
+BLOCK_BYTES = 3 * 2**20  # bridge states per block kept near this size (fits the cache; measured fastest)
 APPROACH_VALUES = 32768  # vehicle state values per block yielded on the approach (small working set)
 
 
-def march(model: BridgeModel, vehicle: Vehicle, X: np.ndarray, g: np.ndarray, f_axle: np.ndarray,
-          integrator: Integrator, block: int | None = None) -> Iterator[Block]:
+def first_coupled_step(bridge_length: float, X: np.ndarray) -> int:
+    """Index of the first step whose end has an axle on the deck (``n_t - 1`` if none).
+
+    Steps ``0 .. first - 1`` are the approach: the bridge stays at rest.
+    """
+    on_deck = np.any((X >= 0.0) & (X <= bridge_length), axis=1)
+    coupled = on_deck[:-1] | on_deck[1:]
+    return int(np.argmax(coupled)) if np.any(coupled) else len(X) - 1
+
+
+@dataclass
+class VehicleSystem:
+    """Position-independent parts of the Schur system of one step (see the module docstring).
+
+    ``dyn``: axles with a DOF (index into the axles), ``k = len(dyn)``; ``h = K_t + A_C·C_t``;
+    block elimination of the constant ``S_vv``: ``x_v = P_top·in − R·λ`` with
+    ``λ = (Σ0 + H G)⁻¹ W·in``, where ``in`` = [s_v (3n_v), ψᵀx_f, ψᵀz_b, f_θ (k each)].
+    """
+
+    nv: int
+    k: int
+    dyn: np.ndarray
+    h: np.ndarray
+    P_top: np.ndarray | None
+    R: np.ndarray | None
+    W: np.ndarray | None
+    Sigma0: np.ndarray | None
+
+    def approach_matrices(self, integrator: Integrator) -> tuple[np.ndarray, np.ndarray]:
+        """``T`` (3n_v, 3n_v) and ``B`` (3n_v, k) of the vehicle alone on a rigid road:
+        ``s_{t+1} = T s_t + B f_θ,t`` with ``s = (y, ẏ, ÿ)`` stacked and ``f_θ`` the θ-point road forces (N)."""
+        I, nv, k = integrator, self.nv, self.k
+        A0 = self.P_top - self.R @ np.linalg.solve(self.Sigma0, self.W)     # x_v from (s_v, ·, ·, f_θ)
+        T = np.kron(I.L1, np.eye(nv)) + np.kron(I.L0[:, None], A0[:, :3 * nv])
+        B = np.kron(I.L0[:, None], A0[:, 3 * nv + 2 * k:])
+        return T, B
+
+
+def vehicle_system(vehicle: Vehicle, integrator: Integrator) -> VehicleSystem:
+    """The :class:`VehicleSystem` of ``vehicle`` stepped by ``integrator``."""
+    I = integrator
+    Mv, Cv, Kv = vehicle.matrices
+    nv = vehicle.n_dof
+    dof = vehicle.axle_dof
+    dyn = np.nonzero(dof >= 0)[0]
+    k = len(dyn)
+    kt, ct = vehicle.tyre_stiffness[dyn], vehicle.tyre_damping[dyn]
+    h = kt + I.A_C * ct
+    if nv + k == 0:
+        return VehicleSystem(nv, k, dyn, h, None, None, None, None)
+    E = np.zeros((nv, k))
+    E[dof[dyn], np.arange(k)] = 1.0
+    S_vv = Kv + I.A_M * Mv + I.A_C * Cv - E @ np.diag(h) @ E.T
+    Cv_free = Cv - E @ np.diag(ct) @ E.T
+    inputs = np.zeros((nv + k, 3 * nv + 3 * k))     # columns: vehicle state (3nv), ψᵀx_f, ψᵀz_b, f_θ (k each)
+    for j in range(3):
+        inputs[:nv, j * nv:(j + 1) * nv] = I.m_coef[j] * Mv + I.c_coef[j] * Cv_free
+        inputs[nv:, j * nv:(j + 1) * nv] = -I.c_coef[j] * ct[:, None] * E.T
+    inputs[nv:, 3 * nv:3 * nv + k] = -np.diag(h)
+    inputs[nv:, 3 * nv + k:3 * nv + 2 * k] = np.diag(ct)
+    inputs[dof[dyn], 3 * nv + 2 * k + np.arange(k)] = 1.0
+    # block elimination of S_vv (constant): S⁻¹·inputs = [P − R Λ; Λ], Λ = (Σ0 + H G)⁻¹ W
+    S_vv_inv = np.linalg.inv(S_vv)
+    P_top = S_vv_inv @ inputs[:nv]
+    R = S_vv_inv @ E
+    W = h[:, None] * (E.T @ P_top) + inputs[nv:]
+    Sigma0 = np.eye(k) + h[:, None] * (E.T @ R)
+    return VehicleSystem(nv, k, dyn, h, P_top, R, W, Sigma0)
+
+
+def march(model: BridgeModel, vehicle: Vehicle, X: np.ndarray, g, f_axle: np.ndarray | None,
+          integrator: Integrator, block: int | None = None, entry: np.ndarray | None = None) -> Iterator[Block]:
     """Integrate a crossing and yield its states block by block, in time order.
 
     Parameters
@@ -73,22 +144,32 @@ def march(model: BridgeModel, vehicle: Vehicle, X: np.ndarray, g: np.ndarray, f_
     g : (n_t, n_axles, n_p) force on the deck under each axle (N, upward positive):
         ``−P − K_t·r − C_t·ṙ``.
     f_axle : (n_t, n_axles, n_p) road force on each axle DOF, ``K_t·r + C_t·ṙ`` (N).
+        Alternatively ``f_axle = None`` and ``g`` a function ``loads(t0, t1)`` returning both
+        arrays for steps ``t0 .. t1 - 1`` only (inputs made block by block, small memory).
     integrator : the time-stepping scheme.
-    block : steps per block (default :data:`BLOCK_STEPS`).
+    block : steps per block on the deck (default: as many as keep a block near
+        :data:`BLOCK_BYTES`, at most :data:`BLOCK_STEPS`).
+    entry : optional (3·n_v, n_p) vehicle state (displacements, velocities, accelerations) at
+        the first coupled step (:func:`first_coupled_step`), e.g. from
+        :func:`engine.approach.entry_state`. ``X``, ``g`` and ``f_axle`` must then start at
+        that step; the approach is not integrated, only the deck blocks are yielded, and block
+        starts count from ``X[0]``.
     """
-    n_t, n_axles, n_p = g.shape
-    block = block or BLOCK_STEPS
+    if f_axle is None:
+        loads = g
+    else:
+        def loads(t0: int, t1: int) -> tuple[np.ndarray, np.ndarray]:
+            return g[t0:t1], f_axle[t0:t1]
+    n_t, n_axles = X.shape
+    n_p = loads(0, 1)[0].shape[2]
+    if block is None:
+        block = int(np.clip(BLOCK_BYTES // (32 * model.n_free * n_p), 2, BLOCK_STEPS))
     I = integrator
     w0, w1 = I.load_weights
     L = np.hstack([I.L0[:, None], I.L1])                                  # (3, 4): (x, u, v, a) → (u, v, a)
-
-    Mv, Cv, Kv = vehicle.matrices
-    nv, nb = vehicle.n_dof, model.n_free
-    dof = vehicle.axle_dof
-    dyn = np.nonzero(dof >= 0)[0]
-    k = len(dyn)
-    m = nv + k
-    kt, ct = vehicle.tyre_stiffness[dyn], vehicle.tyre_damping[dyn]
+    vs = vehicle_system(vehicle, integrator)
+    nv, nb, k, m, dyn, h = vs.nv, model.n_free, vs.k, vs.nv + vs.k, vs.dyn, vs.h
+    P_top, R, W, Sigma0 = vs.P_top, vs.R, vs.W, vs.Sigma0
 
     omega2 = model.omega**2
     c_modal = model.alpha + model.beta * omega2
@@ -96,49 +177,28 @@ def march(model: BridgeModel, vehicle: Vehicle, X: np.ndarray, g: np.ndarray, f_
     # free θ-point deck displacement from the modal state: D⁻¹ (m·s + c_modal (c·s))
     free_from_state = inv_D * (I.m_coef[:, None] + c_modal[None, :] * I.c_coef[:, None])   # (3, nb)
 
-    # profile- and position-independent parts of the Schur system
-    E = np.zeros((nv, k))
-    E[dof[dyn], np.arange(k)] = 1.0
-    h = kt + I.A_C * ct
-    S_vv = Kv + I.A_M * Mv + I.A_C * Cv - E @ np.diag(h) @ E.T
-    Cv_free = Cv - E @ np.diag(ct) @ E.T
-    inputs = np.zeros((m, 3 * nv + 3 * k))     # columns: vehicle state (3nv), ψᵀx_f, ψᵀz_b, f_θ (k each)
-    for j in range(3):
-        inputs[:nv, j * nv:(j + 1) * nv] = I.m_coef[j] * Mv + I.c_coef[j] * Cv_free
-        inputs[nv:, j * nv:(j + 1) * nv] = -I.c_coef[j] * ct[:, None] * E.T
-    inputs[nv:, 3 * nv:3 * nv + k] = -np.diag(h)
-    inputs[nv:, 3 * nv + k:3 * nv + 2 * k] = np.diag(ct)
-    inputs[dof[dyn], 3 * nv + 2 * k + np.arange(k)] = 1.0
+    first = first_coupled_step(model.length, X)
 
-    # block elimination of S_vv (constant): S⁻¹·inputs = [P − R Λ; Λ], Λ = (Σ0 + H G)⁻¹ W
-    if m:
-        S_vv_inv = np.linalg.inv(S_vv)
-        P_top = S_vv_inv @ inputs[:nv]
-        R = S_vv_inv @ E
-        W = h[:, None] * (E.T @ P_top) + inputs[nv:]
-        Sigma0 = np.eye(k) + h[:, None] * (E.T @ R)
-
-    f_theta = w0 * f_axle[:-1, dyn] + w1 * f_axle[1:, dyn]                # (n_t-1, k, n_p)
-    on_deck = np.any((X >= 0.0) & (X <= model.length), axis=1)
-    coupled = on_deck[:-1] | on_deck[1:]
-    first = int(np.argmax(coupled)) if np.any(coupled) else n_t - 1
-
-    zeros_v = np.zeros((1, nv, n_p))
-    yield Block(0, zeros_v, zeros_v.copy())
-    state_v = np.zeros((3 * nv, n_p))
-
-    # --- approach: vehicle alone, linear time-invariant
-    if first > 0 and nv:
-        A0 = P_top - R @ np.linalg.solve(Sigma0, W)                      # x_v from (s_v, ·, ·, f_θ)
-        T = np.kron(I.L1, np.eye(nv)) + np.kron(I.L0[:, None], A0[:, :3 * nv])
-        B_force = np.kron(I.L0[:, None], A0[:, 3 * nv + 2 * k:])           # (3nv, k)
-        approach_block = int(np.clip(APPROACH_VALUES // (3 * nv * n_p), block, 1024))
-        for t0, states in _lti_blocks(T, B_force, f_theta[:first], state_v, approach_block):
-            state_v = states[-1].copy()
-            s = states.reshape(len(states), 3, nv, n_p)
-            yield Block(t0 + 1, s[:, 0], s[:, 1])
-    elif first > 0:
-        yield Block(1, np.zeros((first, 0, n_p)), np.zeros((first, 0, n_p)))
+    if entry is not None:
+        if first != 0:
+            raise ValueError("march: with an entry state, X must start at the first coupled step")
+        state_v = np.array(entry, dtype=float).reshape(3 * nv, n_p)
+    else:
+        zeros_v = np.zeros((1, nv, n_p))
+        yield Block(0, zeros_v, zeros_v.copy())
+        state_v = np.zeros((3 * nv, n_p))
+        # --- approach: vehicle alone, linear time-invariant
+        if first > 0 and nv:
+            T, B_force = vs.approach_matrices(I)
+            f_app = loads(0, first + 1)[1][:, dyn]
+            f_theta = w0 * f_app[:-1] + w1 * f_app[1:]                    # (first, k, n_p)
+            approach_block = int(np.clip(APPROACH_VALUES // (3 * nv * n_p), block, 1024))
+            for t0, states in _lti_blocks(T, B_force, f_theta, state_v, approach_block):
+                state_v = states[-1].copy()
+                s = states.reshape(len(states), 3, nv, n_p)
+                yield Block(t0 + 1, s[:, 0], s[:, 1])
+        elif first > 0:
+            yield Block(1, np.zeros((first, 0, n_p)), np.zeros((first, 0, n_p)))
 
     # --- on the deck: coupled steps, in blocks
     # Bridge slot j: rows (x_b, u, v, a) of the modal state at t0 + j; row 0 first holds the free
@@ -164,7 +224,8 @@ def march(model: BridgeModel, vehicle: Vehicle, X: np.ndarray, g: np.ndarray, f_
         index, value = index_all[t0 - first:t1 + 1 - first], value_all[t0 - first:t1 + 1 - first]
         corners = np.take(phi, index.reshape(-1), axis=0).reshape(n + 1, n_axles, 4, nb)
         psi = (value[:, :, None, :] @ corners)[:, :, 0]                  # (n+1, a, nb)
-        modal_load = psi.transpose(0, 2, 1) @ g[t0:t1 + 1]               # (n+1, nb, n_p)
+        g_block, f_block = loads(t0, t1 + 1)
+        modal_load = psi.transpose(0, 2, 1) @ g_block                    # (n+1, nb, n_p)
         hb = np.empty((n + 1, 4, nb, n_p))
         hb[:n, 0] = inv_D[:, None] * (w0 * modal_load[:-1] + w1 * modal_load[1:])
         hb[0, 1:] = state_b
@@ -181,7 +242,7 @@ def march(model: BridgeModel, vehicle: Vehicle, X: np.ndarray, g: np.ndarray, f_
             hv = np.empty((n + 1) * rows * n_p)
             slots = hv.reshape(n + 1, rows, n_p)
             slots[0, :3 * nv] = state_v
-            slots[:n, 3 * nv + 2 * k:n_in] = f_theta[t0:t1]
+            slots[:n, 3 * nv + 2 * k:n_in] = w0 * f_block[:-1, dyn] + w1 * f_block[1:, dyn]
             for j in range(n):
                 np.add.reduce(np.multiply(free_coef, hb[j], out=products), axis=0, out=work[0])
                 np.matmul(z_row, hb_flat[j], out=work_z)

@@ -344,9 +344,23 @@ class RoadProfile:
         """
         xq = np.asarray(x_query, dtype=float)
         shape = (self.n_profiles, *xq.shape)
-        flat = xq.reshape(-1)
-        if flat.size == 0:
+        if xq.size == 0:
             return np.empty(shape), np.empty(shape)
+        idx, t = self.interpolation(xq)
+        heights, slopes = self.heights, self.slopes
+        h0 = heights[:, idx]
+        r = h0 + (heights[:, idx + 1] - h0) * t
+        g0 = slopes[:, idx]
+        g = g0 + (slopes[:, idx + 1] - g0) * t
+        return r.reshape(shape), g.reshape(shape)
+
+    def interpolation(self, x_query: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Linear interpolation at ``x_query`` (m): flat interval indices ``j`` and weights ``t``.
+
+        A value at ``x`` is ``(1 - t)·v[j] + t·v[j + 1]``, written ``v[j] + (v[j+1] - v[j])·t``
+        by :meth:`sample`. Same range checks and clamping as :meth:`sample`.
+        """
+        flat = np.asarray(x_query, dtype=float).reshape(-1)
         if not np.all(np.isfinite(flat)):
             raise InputError(f"road profile ({self.label}): x positions must be finite")
         x = self.x
@@ -366,13 +380,7 @@ class RoadProfile:
             idx = np.searchsorted(x, flat, side="right") - 1
             np.clip(idx, 0, last, out=idx)
         x_left = x[idx]
-        t = (flat - x_left) / (x[idx + 1] - x_left)
-        heights, slopes = self.heights, self.slopes
-        h0 = heights[:, idx]
-        r = h0 + (heights[:, idx + 1] - h0) * t
-        g0 = slopes[:, idx]
-        g = g0 + (slopes[:, idx + 1] - g0) * t
-        return r.reshape(shape), g.reshape(shape)
+        return idx, (flat - x_left) / (x[idx + 1] - x_left)
 
     def select(self, index: int | slice | np.ndarray) -> "RoadProfile":
         """Return a :class:`RoadProfile` with the profiles ``[index]``.

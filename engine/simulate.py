@@ -108,9 +108,19 @@ def crossing_grid(bridge_length: float, vehicle: Vehicle, speed: float, approach
 
 def path_extent(bridge_length: float, vehicle: Vehicle, speed: float, approach: float,
                 dt: float) -> tuple[float, float]:
-    """Interval of x (m) that the road profile must cover for this crossing."""
-    _, front = crossing_grid(bridge_length, vehicle, speed, approach, dt)
-    return float(front[0] - vehicle.length), float(front[-1])
+    """Interval of x (m) that the road profile must cover for this crossing.
+
+    From the last axle's start, ``-approach - vehicle.length``, to
+    ``bridge_length + vehicle.length + max(1 m, 2·speed·dt)``, which is past the front
+    axle's last position. For ordinary speeds (``speed·dt <= 0.5`` m) the interval does not
+    depend on the speed, so one set of random profiles serves a whole speed sweep
+    unchanged.
+    """
+    check_positive("speed", speed)
+    check_positive("dt", dt)
+    check_non_negative("approach", approach)
+    return (float(-approach - vehicle.length),
+            float(bridge_length + vehicle.length + max(1.0, 2.0 * speed * dt)))
 
 
 # ---------------------------------------------------------------------------

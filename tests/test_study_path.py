@@ -1,0 +1,91 @@
+"""The study path (engine.approach, engine.batch) gives the plain solution's numbers to round-off:
+the approach as one linear map equals stepping it, the factor-only envelope equals the
+envelope of the dense reference solution, and per-speed factors equal run_scenario's."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from engine.approach import entry_state, impulse_responses
+from engine.batch import moment_envelope, speed_factors
+from engine.bridge import Bridge, build_bridge_model
+from engine.integrators import newmark, wilson
+from engine.marching import first_coupled_step, march
+from engine.presets import load_bridge, load_vehicle
+from engine.road import iso8608_profiles
+from engine.scenario import KMH, RoadSpec, Scenario, run_scenario
+from engine.simulate import _inputs, crossing_grid, path_extent, simulate_dense
+
+VEHICLES = ["2-axle", "5-axle", "sprung-mass", "moving-force"]
+
+
+def test_impulse_responses_are_matrix_powers():
+    rng = np.random.default_rng(0)
+    T, B = 0.3 * rng.standard_normal((4, 4)), rng.standard_normal((4, 2))
+    gamma = impulse_responses(T, B, 13)
+    assert gamma.shape == (13, 4, 2)
+    for j in (0, 1, 5, 12):
+        assert np.allclose(gamma[j], np.linalg.matrix_power(T, j) @ B, rtol=1e-12, atol=1e-14)
+
+
+@pytest.mark.parametrize("method", [wilson, newmark])
+@pytest.mark.parametrize("name", ["2-axle", "5-axle", "sprung-mass"])
+def test_entry_state_equals_stepping_the_approach(name, method):
+    model = build_bridge_model(Bridge(spans=(6.0, 6.0), element_length=1.0))
+    veh, integ, speed, approach = load_vehicle(name), method(0.005), 15.0, 30.0
+    road = iso8608_profiles("C", *path_extent(model.length, veh, speed, approach, integ.dt), n_profiles=3, seed=4)
+    inp = _inputs(model, veh, speed, road, approach, integ.dt)
+    first = first_coupled_step(model.length, inp.X)
+    assert first > 100
+    approach_blocks = [b for b in march(model, veh, inp.X, inp.g, inp.f_axle, integ) if b.eta is None]
+    stepped_y, stepped_v = approach_blocks[-1].y_v[-1], approach_blocks[-1].v_v[-1]
+    assert approach_blocks[-1].start + approach_blocks[-1].n - 1 == first
+    entry = entry_state(veh, integ, speed, road, inp.X[:first + 1])
+    nv = veh.n_dof
+    assert np.max(np.abs(stepped_y)) > 1e-4
+    for got, want in ((entry[:nv], stepped_y), (entry[nv:2 * nv], stepped_v)):
+        assert np.max(np.abs(got - want)) <= 1e-11 * np.max(np.abs(want))
+
+
+@pytest.mark.parametrize("name", VEHICLES)
+def test_moment_envelope_equals_dense_reference(name):
+    model = build_bridge_model(Bridge(spans=(6.0, 6.0), element_length=1.0))
+    veh, integ, speed, approach = load_vehicle(name), wilson(0.005), 20.0, 12.0
+    road = iso8608_profiles("B", *path_extent(model.length, veh, speed, approach, integ.dt), n_profiles=2, seed=9)
+    m_max, m_min = moment_envelope(model, veh, speed, road, approach, integ)
+    for p in range(2):
+        ref = simulate_dense(model, veh, speed, road.select(p), approach, integ).moments[0]
+        scale = np.max(np.abs(ref))
+        assert np.max(np.abs(m_max[p] - ref.max(axis=0))) < 1e-9 * scale
+        assert np.max(np.abs(m_min[p] - ref.min(axis=0))) < 1e-9 * scale
+
+
+@pytest.mark.parametrize("bridge, vehicle, approach, method", [
+    ("continuous-2x15", "5-axle", 40.0, "wilson"),
+    ("simply-supported-15", "2-axle", 0.0, "newmark"),
+    ("continuous-3x15", "sprung-mass", 10.0, "wilson"),
+])
+def test_speed_factors_equal_run_scenario(bridge, vehicle, approach, method):
+    b, v = load_bridge(bridge), load_vehicle(vehicle)
+    scenario = Scenario(bridge=b, vehicle=v, speed=72 * KMH, road=RoadSpec(roughness="B", seed=5),
+                        approach=approach, integrator=method)
+    run = run_scenario(scenario, n_profiles=4, histories=False)
+    row = speed_factors(b, v, "B", 72 * KMH, 4, seed=5, approach=approach, integrator=method)
+    assert list(row)[:len(run.factors.values)] == list(run.factors.values)
+    for name, values in run.factors.values.items():
+        assert np.allclose(row[name], values, rtol=1e-11, atol=0), name
+    assert np.array_equal(row["max_sagging_x"], run.factors.max_total_sagging_x)
+    assert np.array_equal(row["max_hogging_x"], run.factors.max_total_hogging_x)
+
+
+def test_road_extent_does_not_depend_on_speed():
+    veh = load_vehicle("5-axle")
+    extents = {path_extent(30.0, veh, v * KMH, 100.0, 0.002) for v in (10, 55.36, 120)}
+    assert len(extents) == 1
+    # and it covers every axle position of every crossing
+    x0, x1 = extents.pop()
+    for v in (10, 120):
+        _, front = crossing_grid(30.0, veh, v * KMH, 100.0, 0.002)
+        X = front[:, None] - veh.axle_offsets[None, :]
+        assert X.min() >= x0 - 1e-9 and X.max() <= x1
