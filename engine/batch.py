@@ -84,15 +84,21 @@ def deck_loads(vehicle: Vehicle, speed: float, road: RoadProfile, X: np.ndarray)
 
 
 def _transposed(road: RoadProfile) -> tuple[np.ndarray, np.ndarray]:
-    """Heights and slopes as (n_samples, n_p) C arrays (one profile column per sample row)."""
-    key = id(road)
-    if _TRANSPOSED.get("key") != key:
-        _TRANSPOSED.update(key=key, road=road, values=(np.ascontiguousarray(road.heights.T),
-                                                       np.ascontiguousarray(road.slopes.T)))
-    return _TRANSPOSED["values"]
+    """Heights and slopes as (n_samples, n_p) C arrays (one profile column per sample row).
+
+    The last road's arrays are kept (a sweep reuses one road at every speed); the slot is
+    replaced as a whole, so concurrent callers never see another road's arrays.
+    """
+    global _last_transposed
+    cached = _last_transposed
+    if cached is not None and cached[0] is road:
+        return cached[1]
+    values = (np.ascontiguousarray(road.heights.T), np.ascontiguousarray(road.slopes.T))
+    _last_transposed = (road, values)
+    return values
 
 
-_TRANSPOSED: dict = {}
+_last_transposed: tuple[RoadProfile, tuple[np.ndarray, np.ndarray]] | None = None
 
 
 @lru_cache(maxsize=4)
