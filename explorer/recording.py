@@ -1,0 +1,569 @@
+"""Rerun recordings (.rrd) of single crossings and of speed sweeps.
+
+Pure ``log_*`` functions write engine results to a :class:`rerun.RecordingStream`;
+:func:`save_run_recording`, :func:`save_sweep_recording` and :func:`record_critical`
+write complete files (temporary name in the same folder, renamed when complete) that
+carry their default blueprint (:mod:`explorer.blueprints`), so they open laid out in
+``rerun FILE.rrd``. Nothing is spawned and no network is used.
+
+Entity paths and units of a single-run recording (timelines ``time``, a duration in s
+from the start of the run, and ``step``, the integration step number):
+
+* ``/moment/<section>/total`` and ``/moment/<section>/static`` — bending moment (N·m,
+  sagging positive) at every reference section (``C1, B1, C2, …``), every step;
+  ``/moment/<section>/max`` — one marker at the largest total magnitude;
+* ``/contact/axle<i>/total`` — total tyre force ``P_i`` + dynamic (N, compression
+  positive), every step; ``/contact/axle<i>/loss_of_contact`` — markers at the steps
+  where it is ``<= 0``;
+* ``/vehicle/displacement/<dof>`` (m, upward) and ``/vehicle/pitch/<dof>`` (rad, front up);
+* ``/world/beam`` — the deflected beam (``LineStrips3D``, x along the bridge, z the
+  deflection in m, upward) at about :data:`BEAM_FPS` frames per simulated second, under a
+  static vertical exaggeration (``Transform3D`` scale, stored values are true metres);
+  ``/world/beam/axles`` — axles on the deflected deck (``Points3D``, same frames);
+  ``/world/beam/sections`` and ``/world/beam/supports`` — labelled static points;
+* ``/world/road/profile`` — the road profile (static ``LineStrips3D``, heights in m, its
+  own exaggeration) and ``/world/road/wheels`` — the contact points on it;
+* ``/summary`` (``TextDocument``, markdown), ``/factors`` (static ``AnyValues``: every
+  factor, dimensionless) and ``/events`` (``TextLog``: loss and regain of contact, the
+  instants of the largest moments).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import secrets
+from collections.abc import Callable, Iterable
+from pathlib import Path
+
+import numpy as np
+import rerun as rr
+
+from engine.errors import InputError
+from engine.scenario import ScenarioRun, run_scenario
+from engine.study import SweepResult
+
+from . import blueprints
+
+APP_ID = "vbi-explorer"
+BEAM_FPS = 30.0            # frames per simulated second of the 3D beam and axles
+SPEED_STEPS_PER_KMH = 100  # the ``speed`` sequence timeline counts 0.01 km/h
+BEAM_VIEW_FRACTION = 0.05  # largest deflection drawn as this fraction of the bridge length
+ROAD_VIEW_FRACTION = 0.03  # largest road height drawn as this fraction of the bridge length
+ROAD_OFFSET_Y = -4.0       # m: the road profile is drawn beside the beam, not on it
+CURVE_Y_SCALE = 100.0      # 2D DAF curves: 1 unit of factor drawn as 100 units (x is km/h)
+
+AXLE_COLORS = [(230, 85, 13), (49, 130, 189), (49, 163, 84), (117, 107, 177), (214, 39, 40),
+               (140, 86, 75), (227, 119, 194), (127, 127, 127), (188, 189, 34), (23, 190, 207)]
+CURVE_COLORS = AXLE_COLORS
+
+
+# ---------------------------------------------------------------------------
+# small helpers
+# ---------------------------------------------------------------------------
+def _safe(text: str) -> str:
+    """``text`` reduced to characters that are safe in file names and entity path parts."""
+    return re.sub(r"[^A-Za-z0-9.+-]+", "_", str(text)).strip("_") or "unnamed"
+
+
+def _nice_scale(value: float) -> float:
+    """The largest of 1, 2, 5 × 10^n not above ``value`` (>= 1); 1 for non-positive input."""
+    if not math.isfinite(value) or value <= 1.0:
+        return 1.0
+    exponent = math.floor(math.log10(value))
+    for mantissa in (5.0, 2.0, 1.0):
+        if mantissa * 10**exponent <= value:
+            return mantissa * 10**exponent
+    return 10.0**exponent  # pragma: no cover
+
+
+def _speed_label(speed_kmh: float) -> str:
+    """``97.2`` for 97.2 km/h, ``100`` for 100 km/h (0.01 km/h resolution)."""
+    return f"{speed_kmh:.2f}".rstrip("0").rstrip(".")
+
+
+def speed_sequence(speeds_kmh) -> np.ndarray:
+    """Speeds (km/h) as the integer ``speed`` timeline (units of 0.01 km/h)."""
+    return np.round(np.asarray(speeds_kmh, dtype=float) * SPEED_STEPS_PER_KMH).astype(np.int64)
+
+
+def beam_frames(n_t: int, dt: float, fps: float = BEAM_FPS) -> np.ndarray:
+    """Step indices of the 3D frames: every ``round(1 / (fps·dt))``-th step and the last one."""
+    stride = max(1, int(round(1.0 / (fps * dt))))
+    frames = np.arange(0, n_t, stride)
+    if frames[-1] != n_t - 1:
+        frames = np.append(frames, n_t - 1)
+    return frames
+
+
+def vehicle_dof_names(vehicle) -> list[tuple[str, str]]:
+    """``(group, name)`` of every vehicle DOF in the engine's order.
+
+    ``group`` is ``"displacement"`` (m, upward: body bounce, axle vertical) or ``"pitch"``
+    (rad, front up).
+    """
+    names: list[tuple[str, str] | None] = [None] * vehicle.n_dof
+    for b in range(len(vehicle.bodies)):
+        names[2 * b] = ("displacement", f"body{b + 1}_bounce")
+        names[2 * b + 1] = ("pitch", f"body{b + 1}_pitch")
+    for i, d in enumerate(vehicle.axle_dof):
+        if d >= 0:
+            names[d] = ("displacement", f"axle{i + 1}_vertical")
+    return [n if n is not None else ("displacement", f"dof{k + 1}") for k, n in enumerate(names)]
+
+
+def _check_profile(run: ScenarioRun, profile: int) -> None:
+    if run.result is None:
+        raise InputError("recording: the run has no time histories (run it with histories=True)")
+    n_p = run.result.n_profiles
+    if isinstance(profile, bool) or not isinstance(profile, (int, np.integer)) or not 0 <= profile < n_p:
+        raise InputError(f"profile: must be an integer in 0..{n_p - 1}, got {profile!r}")
+
+
+def _indexes(time: np.ndarray, steps: np.ndarray) -> list[rr.TimeColumn]:
+    return [rr.TimeColumn("time", duration=time), rr.TimeColumn("step", sequence=steps)]
+
+
+def _scalars(rec: rr.RecordingStream, path: str, time: np.ndarray, steps: np.ndarray, values: np.ndarray) -> None:
+    rec.send_columns(path, indexes=_indexes(time, steps), columns=rr.Scalars.columns(scalars=values))
+
+
+# ---------------------------------------------------------------------------
+# single runs
+# ---------------------------------------------------------------------------
+def view_scales(run: ScenarioRun, profile: int = 0) -> tuple[float, float]:
+    """Vertical exaggerations ``(beam, road)`` of the 3D view (dimensionless, 1, 2, 5 × 10^n)."""
+    r = run.result
+    length = run.model.length
+    w_max = float(np.max(np.abs(r.deflection[profile]))) if r.deflection.size else 0.0
+    h_max = float(np.max(np.abs(run.road.heights[min(profile, run.road.heights.shape[0] - 1)])))
+    beam = _nice_scale(BEAM_VIEW_FRACTION * length / w_max) if w_max > 0 else 1.0
+    road = _nice_scale(ROAD_VIEW_FRACTION * length / h_max) if h_max > 0 else 1.0
+    return beam, road
+
+
+def log_moments(rec: rr.RecordingStream, run: ScenarioRun, profile: int = 0) -> None:
+    """Total and static bending moment (N·m, sagging positive) at every reference section."""
+    r = run.result
+    steps = np.arange(len(r.time))
+    for s in run.model.sections:
+        base = f"/moment/{s.name}"
+        total = r.moments[profile, :, s.node]
+        rec.log(f"{base}/total", rr.SeriesLines(names=f"{s.name} total", widths=2.0), static=True)
+        rec.log(f"{base}/static", rr.SeriesLines(names=f"{s.name} static", colors=(150, 150, 150), widths=1.5),
+                static=True)
+        _scalars(rec, f"{base}/total", r.time, steps, total)
+        _scalars(rec, f"{base}/static", r.time, steps, r.static_moments[:, s.node])
+        k = int(np.argmax(total) if s.kind == "sagging" else np.argmin(total))
+        rec.log(f"{base}/max", rr.SeriesPoints(names=f"{s.name} largest {s.kind}", markers="diamond",
+                                               marker_sizes=6.0, colors=(214, 39, 40)), static=True)
+        _scalars(rec, f"{base}/max", r.time[k:k + 1], steps[k:k + 1], total[k:k + 1])
+        rec.set_time("time", duration=float(r.time[k]))
+        rec.set_time("step", sequence=k)
+        rec.log("/events", rr.TextLog(
+            f"{s.name}: largest total {s.kind} moment {abs(total[k]) / 1e3:.1f} kN·m at t = {r.time[k]:.3f} s "
+            f"(front axle at x = {r.front_position[k]:.2f} m)", level="INFO"))
+    rec.reset_time()
+
+
+def log_contact(rec: rr.RecordingStream, run: ScenarioRun, profile: int = 0) -> None:
+    """Total contact force per axle (N, compression positive) and the loss-of-contact instants (force <= 0)."""
+    r = run.result
+    steps = np.arange(len(r.time))
+    for i in range(r.contact_forces.shape[2]):
+        base = f"/contact/axle{i + 1}"
+        force = r.contact_forces[profile, :, i]
+        color = AXLE_COLORS[i % len(AXLE_COLORS)]
+        rec.log(f"{base}/total", rr.SeriesLines(names=f"axle {i + 1}", colors=color, widths=1.5), static=True)
+        _scalars(rec, f"{base}/total", r.time, steps, force)
+        lost = force <= 0.0
+        if not np.any(lost):
+            continue
+        rec.log(f"{base}/loss_of_contact", rr.SeriesPoints(names=f"axle {i + 1} loss of contact", markers="cross",
+                                                           marker_sizes=5.0, colors=(214, 39, 40)), static=True)
+        _scalars(rec, f"{base}/loss_of_contact", r.time[lost], steps[lost], force[lost])
+        starts = np.nonzero(lost & ~np.concatenate([[False], lost[:-1]]))[0]
+        ends = np.nonzero(~lost & np.concatenate([[False], lost[:-1]]))[0]
+        for k, level, verb in [(k, "WARN", "loses") for k in starts] + [(k, "INFO", "regains") for k in ends]:
+            rec.set_time("time", duration=float(r.time[k]))
+            rec.set_time("step", sequence=int(k))
+            rec.log("/events", rr.TextLog(
+                f"axle {i + 1} {verb} contact at t = {r.time[k]:.3f} s, x = {r.axle_positions[k, i]:.2f} m "
+                f"(total force {force[k] / 1e3:.2f} kN)", level=level))
+    rec.reset_time()
+
+
+def log_vehicle(rec: rr.RecordingStream, run: ScenarioRun, profile: int = 0) -> None:
+    """Vehicle DOFs: bounce and axle displacements (m, upward), pitch (rad, front up)."""
+    r = run.result
+    steps = np.arange(len(r.time))
+    for d, (group, name) in enumerate(vehicle_dof_names(run.scenario.vehicle)):
+        rec.log(f"/vehicle/{group}/{name}", rr.SeriesLines(names=name), static=True)
+        _scalars(rec, f"/vehicle/{group}/{name}", r.time, steps, r.vehicle_displacements[profile, :, d])
+
+
+def log_beam(rec: rr.RecordingStream, run: ScenarioRun, profile: int = 0, fps: float = BEAM_FPS) -> None:
+    """The deflected beam, the axles on it and its supports and sections in the 3D view ``/world``.
+
+    Positions in m (x along the bridge from its left end, y across, z upward). The beam
+    entity carries a static ``Transform3D`` scale ``(1, 1, beam exaggeration)``.
+    """
+    r, model = run.result, run.model
+    beam_scale, _ = view_scales(run, profile)
+    x = r.x_nodes
+    frames = beam_frames(len(r.time), r.dt, fps)
+    n_f, n_n = len(frames), len(x)
+    rec.log("/world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+    rec.log("/world/beam", rr.Transform3D(scale=[1.0, 1.0, beam_scale]), static=True)
+    rec.log("/world/beam", rr.LineStrips3D.from_fields(colors=(40, 40, 40),
+                                                       radii=rr.components.Radius.ui_points(2.5)), static=True)
+    strips = np.zeros((n_f, n_n, 3))
+    strips[:, :, 0] = x
+    strips[:, :, 2] = r.deflection[profile][frames]
+    indexes = _indexes(r.time[frames], frames)
+    rec.send_columns("/world/beam", indexes=indexes,
+                     columns=rr.LineStrips3D.columns(strips=list(strips)).partition(np.ones(n_f, dtype=int)))
+    rec.log("/world/beam/undeformed", rr.LineStrips3D([[[x[0], 0, 0], [x[-1], 0, 0]]], colors=(190, 190, 190),
+                                                       radii=rr.components.Radius.ui_points(1.0)), static=True)
+    xs = x[model.support_nodes]
+    rec.log("/world/beam/supports", rr.Points3D(np.column_stack([xs, np.zeros_like(xs), np.zeros_like(xs)]),
+                                                radii=rr.components.Radius.ui_points(6.0), colors=(90, 90, 90),
+                                                labels=[f"support x = {v:g} m" for v in xs]), static=True)
+    values = {name: float(v[profile]) for name, v in run.factors.values.items()}
+    labels = []
+    for s in model.sections:
+        labels.append(s.name + ": " + ", ".join(f"{n} {values[n]:.3f}" for n in section_factor_names(run, s.name)))
+    xc = np.array([s.x for s in model.sections])
+    rec.log("/world/beam/sections", rr.Points3D(np.column_stack([xc, np.zeros_like(xc), np.zeros_like(xc)]),
+                                                radii=rr.components.Radius.ui_points(4.0), colors=(214, 39, 40),
+                                                labels=labels, show_labels=True), static=True)
+    # axles on the deflected deck (linear interpolation between nodes; 0 off the deck)
+    axle_x = r.axle_positions[frames]                                        # (n_f, n_axles)
+    n_axles = axle_x.shape[1]
+    w = r.deflection[profile][frames]
+    axle_z = np.stack([np.interp(axle_x[f], x, w[f], left=0.0, right=0.0) for f in range(n_f)])
+    points = np.stack([axle_x, np.zeros_like(axle_x), axle_z], axis=-1).reshape(-1, 3)
+    colors = [AXLE_COLORS[i % len(AXLE_COLORS)] for i in range(n_axles)]
+    rec.log("/world/beam/axles", rr.Points3D.from_fields(radii=rr.components.Radius.ui_points(7.0), colors=colors,
+                                                         labels=[f"axle {i + 1}" for i in range(n_axles)]),
+            static=True)
+    rec.send_columns("/world/beam/axles", indexes=indexes,
+                     columns=rr.Points3D.columns(positions=points).partition(np.full(n_f, n_axles)))
+
+
+def section_factor_names(run: ScenarioRun, section: str) -> list[str]:
+    """The factors that belong to reference section ``section`` (e.g. ``C1`` → SDAF1, FSDAF1)."""
+    names = run.factors.names
+    sections = run.model.sections
+    hogging = [s.name for s in sections if s.kind == "hogging"]
+    if section.startswith("C"):
+        i = section[1:]
+        return [n for n in names if n in ("DAF", "FDAF", f"SDAF{i}", f"FSDAF{i}")]
+    j = "" if len(hogging) == 1 else section[1:]
+    return [n for n in names if n in (f"HDAF{j}", f"FHDAF{j}")]
+
+
+def log_road(rec: rr.RecordingStream, run: ScenarioRun, profile: int = 0, fps: float = BEAM_FPS) -> None:
+    """The road profile (static strip, heights in m, upward) and the tyre contact points on it."""
+    r = run.result
+    _, road_scale = view_scales(run, profile)
+    heights = run.road.heights[min(profile, run.road.heights.shape[0] - 1)]
+    rec.log("/world/road", rr.Transform3D(translation=[0.0, ROAD_OFFSET_Y, 0.0], scale=[1.0, 1.0, road_scale]),
+            static=True)
+    strip = np.column_stack([run.road.x, np.zeros_like(run.road.x), heights])
+    rec.log("/world/road/profile", rr.LineStrips3D([strip], colors=(120, 100, 60),
+                                                   radii=rr.components.Radius.ui_points(1.5),
+                                                   labels=[f"road: {run.road.label or run.scenario.road.describe()}"]),
+            static=True)
+    frames = beam_frames(len(r.time), r.dt, fps)
+    axle_x = r.axle_positions[frames]
+    n_f, n_axles = axle_x.shape
+    z = r.road_heights[profile][frames]
+    points = np.stack([axle_x, np.zeros_like(axle_x), z], axis=-1).reshape(-1, 3)
+    rec.log("/world/road/wheels", rr.Points3D.from_fields(
+        radii=rr.components.Radius.ui_points(5.0),
+        colors=[AXLE_COLORS[i % len(AXLE_COLORS)] for i in range(n_axles)]), static=True)
+    rec.send_columns("/world/road/wheels", indexes=_indexes(r.time[frames], frames),
+                     columns=rr.Points3D.columns(positions=points).partition(np.full(n_f, n_axles)))
+
+
+def run_summary_markdown(run: ScenarioRun, profile: int = 0, note: str | None = None) -> str:
+    """Markdown text of the scenario, the factors, the sections and the contact minima of one profile."""
+    sc, f, r = run.scenario, run.factors, run.result
+    beam_scale, road_scale = view_scales(run, profile)
+    lines = [
+        f"# {sc.vehicle.name} on {sc.bridge.name} at {sc.speed_kmh:.2f} km/h",
+        "",
+        f"Road: {sc.road.describe()}" + (f" — {note}" if note else "") + ".  ",
+        f"{r.n_steps} steps of {sc.dt:g} s ({sc.integrator}), approach {sc.approach:g} m.",
+        "",
+        "## Amplification factors",
+        "",
+        "| factor | value |",
+        "|---|---|",
+        *[f"| {name} | {float(v[profile]):.4f} |" for name, v in f.values.items()],
+        "",
+        "## Reference sections",
+        "",
+        "| section | kind | x (m) | static max (kN·m) | total max (kN·m) | max deflection (mm) |",
+        "|---|---|---|---|---|---|",
+        *[f"| {name} | {s.section.kind} | {s.section.x:.2f} | {s.static_max_moment / 1e3:.1f} | "
+          f"{float(s.total_max_moment[profile]) / 1e3:.1f} | {float(s.max_deflection[profile]) * 1e3:.3f} |"
+          for name, s in f.sections.items()],
+        "",
+        "## Contact",
+        "",
+        "| axle | static load (kN) | min total force (kN) |",
+        "|---|---|---|",
+        *[f"| {i + 1} | {p / 1e3:.1f} | {c / 1e3:.2f}{' **loss of contact**' if c <= 0 else ''} |"
+          for i, (p, c) in enumerate(zip(sc.vehicle.static_loads, f.min_contact_force[profile]))],
+        "",
+        "## 3D view",
+        "",
+        f"Vertical exaggeration: beam ×{beam_scale:g}, road ×{road_scale:g} (road drawn {abs(ROAD_OFFSET_Y):g} m "
+        "beside the beam). Stored values are true metres; moments in N·m (sagging positive), "
+        "contact forces in N (compression positive, ≤ 0 = loss of contact).",
+    ]
+    return "\n".join(lines)
+
+
+def log_factors(rec: rr.RecordingStream, run: ScenarioRun, profile: int = 0, note: str | None = None) -> None:
+    """The factors as static ``AnyValues`` at ``/factors`` and the markdown summary at ``/summary``."""
+    rec.log("/factors", rr.AnyValues(**{name: float(v[profile]) for name, v in run.factors.values.items()}),
+            static=True)
+    rec.log("/summary", rr.TextDocument(run_summary_markdown(run, profile, note), media_type=rr.MediaType.MARKDOWN),
+            static=True)
+
+
+def log_run(rec: rr.RecordingStream, run: ScenarioRun, profile: int = 0, note: str | None = None) -> None:
+    """Log profile ``profile`` of ``run`` (a run with histories) to ``rec``; see the module docstring."""
+    _check_profile(run, profile)
+    log_factors(rec, run, profile, note)
+    log_moments(rec, run, profile)
+    log_contact(rec, run, profile)
+    log_vehicle(rec, run, profile)
+    log_beam(rec, run, profile)
+    log_road(rec, run, profile)
+
+
+# ---------------------------------------------------------------------------
+# sweeps
+# ---------------------------------------------------------------------------
+def sweep_key(sweep: SweepResult) -> str:
+    """Entity path part of a sweep: ``<bridge>_<vehicle>_<class>`` (file-name safe)."""
+    return _safe(f"{sweep.bridge.name}_{sweep.vehicle.name}_{sweep.roughness}")
+
+
+def sweep_keys(sweeps: list[SweepResult]) -> list[str]:
+    """Unique :func:`sweep_key` of every sweep (``_2``, ``_3``, … appended to repeats)."""
+    keys: list[str] = []
+    for s in sweeps:
+        key, n = sweep_key(s), 2
+        while key in keys:
+            key, n = f"{sweep_key(s)}_{n}", n + 1
+        keys.append(key)
+    return keys
+
+
+def log_sweep(rec: rr.RecordingStream, sweep: SweepResult, key: str | None = None, color_index: int = 0) -> None:
+    """Mean ± standard deviation of every factor versus speed, with its critical speed.
+
+    On the ``speed`` sequence timeline (0.01 km/h units): ``/daf/<factor>/<key>/mean``,
+    ``…/upper`` (mean + std), ``…/lower`` (mean − std), ``…/critical`` (one marker).
+    Static 2D curves (x = speed in km/h, y = factor; the ``/curves/<factor>`` entity carries a
+    ``Transform3D`` scale ``(1, -CURVE_Y_SCALE, 1)`` so the factor is drawn upward):
+    ``/curves/<factor>/<key>/mean``, ``…/band`` (two strips: mean + std, mean − std),
+    ``…/critical`` (labelled point).
+    """
+    key = key or sweep_key(sweep)
+    speeds = np.asarray(sweep.speeds_kmh, dtype=float)
+    seq = speed_sequence(speeds)
+    color = CURVE_COLORS[color_index % len(CURVE_COLORS)]
+    faint = tuple(int(c + (255 - c) * 0.5) for c in color)
+    label = f"{sweep.vehicle.name}, class {sweep.roughness}"
+    for name in sweep.factor_names:
+        mean, std = sweep.mean(name), sweep.std(name)
+        crit = sweep.critical(name)
+        base = f"/daf/{name}/{key}"
+        index = [rr.TimeColumn("speed", sequence=seq)]
+        rec.log(f"{base}/mean", rr.SeriesLines(names=f"{label} mean", colors=color, widths=2.0), static=True)
+        rec.log(f"{base}/upper", rr.SeriesLines(names=f"{label} mean + std", colors=faint, widths=1.0), static=True)
+        rec.log(f"{base}/lower", rr.SeriesLines(names=f"{label} mean − std", colors=faint, widths=1.0), static=True)
+        rec.send_columns(f"{base}/mean", indexes=index, columns=rr.Scalars.columns(scalars=mean))
+        rec.send_columns(f"{base}/upper", indexes=index, columns=rr.Scalars.columns(scalars=mean + std))
+        rec.send_columns(f"{base}/lower", indexes=index, columns=rr.Scalars.columns(scalars=mean - std))
+        rec.log(f"{base}/critical", rr.SeriesPoints(names=f"{label} critical {_speed_label(crit.speed_kmh)} km/h",
+                                                    markers="diamond", marker_sizes=8.0, colors=color), static=True)
+        rec.send_columns(f"{base}/critical", indexes=[rr.TimeColumn("speed", sequence=seq[crit.index:crit.index + 1])],
+                         columns=rr.Scalars.columns(scalars=[crit.mean]))
+        curves = f"/curves/{name}/{key}"
+        rec.log(f"{curves}/mean", rr.LineStrips2D([np.column_stack([speeds, mean])], colors=color,
+                                                  radii=rr.components.Radius.ui_points(2.0), labels=[label]),
+                static=True)
+        rec.log(f"{curves}/band", rr.LineStrips2D([np.column_stack([speeds, mean + std]),
+                                                   np.column_stack([speeds, mean - std])], colors=faint,
+                                                  radii=rr.components.Radius.ui_points(1.0)), static=True)
+        rec.log(f"{curves}/critical", rr.Points2D(
+            [[crit.speed_kmh, crit.mean]], colors=color, radii=rr.components.Radius.ui_points(5.0),
+            labels=[f"{name} {crit.mean:.3f} ± {crit.std:.3f} at {_speed_label(crit.speed_kmh)} km/h"],
+            show_labels=True), static=True)
+
+
+def _log_curve_axes(rec: rr.RecordingStream, name: str, sweeps: list[SweepResult]) -> None:
+    """Scale transform, grid lines and tick labels of the 2D curve view of factor ``name``."""
+    speeds = np.concatenate([np.asarray(s.speeds_kmh, dtype=float) for s in sweeps])
+    lows = np.concatenate([s.mean(name) - s.std(name) for s in sweeps])
+    highs = np.concatenate([s.mean(name) + s.std(name) for s in sweeps])
+    v0, v1 = float(speeds.min()), float(speeds.max())
+    if v1 - v0 < 1e-9:
+        v0, v1 = v0 - 1.0, v1 + 1.0
+    y0, y1 = math.floor(float(lows.min()) * 20) / 20, math.ceil(float(highs.max()) * 20) / 20
+    if y1 - y0 < 0.05:
+        y0, y1 = y0 - 0.05, y1 + 0.05
+    rec.log(f"/curves/{name}", rr.Transform3D(scale=[1.0, -CURVE_Y_SCALE, 1.0]), static=True)
+    levels = np.round(np.arange(y0, y1 + 1e-9, 0.05), 4)
+    rec.log(f"/curves/{name}/grid", rr.LineStrips2D([[[v0, y], [v1, y]] for y in levels], colors=(210, 210, 210),
+                                                    radii=rr.components.Radius.ui_points(0.5),
+                                                    labels=[f"{y:.2f}" for y in levels]), static=True)
+    step = 10.0 if v1 - v0 > 30 else (5.0 if v1 - v0 > 10 else 1.0)
+    ticks = np.arange(math.ceil(v0 / step) * step, v1 + 1e-9, step)
+    rec.log(f"/curves/{name}/speed_ticks", rr.LineStrips2D([[[v, y0], [v, y1]] for v in ticks],
+                                                           colors=(230, 230, 230),
+                                                           radii=rr.components.Radius.ui_points(0.5),
+                                                           labels=[f"{v:g} km/h" for v in ticks]), static=True)
+
+
+def sweep_summary_markdown(sweeps: list[SweepResult], keys: list[str]) -> str:
+    """Markdown table of every sweep's critical speeds (per factor)."""
+    lines = ["# Amplification factors versus speed", ""]
+    for s, key in zip(sweeps, keys):
+        lines += [f"## {s.vehicle.name} on {s.bridge.name}, ISO 8608 class {s.roughness}",
+                  "",
+                  f"{len(s.speeds_kmh)} speeds from {_speed_label(float(np.min(s.speeds_kmh)))} to "
+                  f"{_speed_label(float(np.max(s.speeds_kmh)))} km/h, {s.n_profiles} profile(s) of seed {s.seed}, "
+                  f"standard deviation with ddof 1 (entity key `{key}`).",
+                  "",
+                  "| factor | critical speed (km/h) | mean | std | worst profile |",
+                  "|---|---|---|---|---|"]
+        for name in s.factor_names:
+            c = s.critical(name)
+            lines.append(f"| {name} | {_speed_label(c.speed_kmh)} | {c.mean:.4f} | {c.std:.4f} | {c.worst_profile} |")
+        lines.append("")
+    lines.append("Curves: x = speed (km/h); the factor is drawn upward (×100 in the 2D views); "
+                 "the `speed` timeline counts 0.01 km/h.")
+    return "\n".join(lines)
+
+
+def log_sweeps(rec: rr.RecordingStream, sweeps: list[SweepResult]) -> list[str]:
+    """Log several sweeps (e.g. the vehicles and classes of a study) side by side; returns their keys."""
+    keys = sweep_keys(sweeps)
+    for i, (s, key) in enumerate(zip(sweeps, keys)):
+        log_sweep(rec, s, key, color_index=i)
+    for name in _factor_union(sweeps):
+        _log_curve_axes(rec, name, [s for s in sweeps if name in s.values])
+    rec.log("/summary", rr.TextDocument(sweep_summary_markdown(sweeps, keys), media_type=rr.MediaType.MARKDOWN),
+            static=True)
+    return keys
+
+
+def _factor_union(sweeps: list[SweepResult]) -> list[str]:
+    names: list[str] = []
+    for s in sweeps:
+        names += [n for n in s.factor_names if n not in names]
+    return names
+
+
+# ---------------------------------------------------------------------------
+# files
+# ---------------------------------------------------------------------------
+def check_rrd_path(path_text, field: str = "rrd") -> Path:
+    """``path_text`` as a :class:`Path` if it ends in ``.rrd`` and its folder exists, else :class:`InputError`."""
+    path = Path(path_text)
+    if path.suffix.lower() != ".rrd":
+        raise InputError(f"{field}: {str(path_text)!r} must end in .rrd")
+    if not path.parent.resolve().is_dir():
+        raise InputError(f"{field}: folder {str(path.parent)!r} does not exist")
+    return path
+
+
+def write_recording(path, blueprint, log: Callable[[rr.RecordingStream], None], name: str | None = None) -> Path:
+    """Write a recording to ``path`` atomically: log to a temporary file in the same folder, then rename.
+
+    On any error (or interruption) the temporary file is removed and nothing is left at ``path``.
+    """
+    path = check_rrd_path(path)
+    tmp = path.parent.resolve() / f".{path.name}.{secrets.token_hex(6)}.part"
+    rec = rr.RecordingStream(APP_ID, send_properties=False)
+    try:
+        rec.save(tmp, default_blueprint=blueprint)
+        if name:
+            rec.send_recording_name(name)
+        log(rec)
+        rec.flush()
+        rec.disconnect()
+        os.replace(tmp, path)
+    except BaseException:
+        rec.disconnect()
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def save_run_recording(run: ScenarioRun, path, profile: int = 0, note: str | None = None) -> Path:
+    """Save profile ``profile`` of ``run`` (with histories) as a rerun recording at ``path`` (.rrd).
+
+    The file holds everything :func:`log_run` logs and the default blueprint
+    :func:`explorer.blueprints.run_blueprint`. ``note`` (optional) is added to the summary
+    (e.g. which sweep profile this is). Written atomically; returns ``path``.
+    """
+    _check_profile(run, profile)
+    sc = run.scenario
+    name = f"{sc.vehicle.name} on {sc.bridge.name} at {sc.speed_kmh:.2f} km/h"
+    return write_recording(path, blueprints.run_blueprint(run), lambda rec: log_run(rec, run, profile, note), name)
+
+
+def save_sweep_recording(sweeps: SweepResult | Iterable[SweepResult], path) -> Path:
+    """Save one sweep or several (a study) as a rerun recording at ``path`` (.rrd); see :func:`log_sweep`.
+
+    The default blueprint (:func:`explorer.blueprints.sweep_blueprint`) shows the 2D curves
+    and the speed-timeline plots of every factor. Written atomically; returns ``path``.
+    """
+    items = [sweeps] if isinstance(sweeps, SweepResult) else list(sweeps)
+    if not items:
+        raise InputError("sweep: nothing to record")
+    names = _factor_union(items)
+    return write_recording(path, blueprints.sweep_blueprint(names), lambda rec: log_sweeps(rec, items),
+                           "amplification factors versus speed")
+
+
+def critical_recording_name(sweep: SweepResult, factor: str, speed_kmh: float) -> str:
+    """File name ``<bridge>_<vehicle>_<class>_<factor>_<speed>kmh.rrd``, e.g. ``continuous-2x15_5-axle_B_HDAF_97.2kmh.rrd``."""
+    return f"{sweep_key(sweep)}_{_safe(factor)}_{_speed_label(speed_kmh)}kmh.rrd"
+
+
+def record_critical(sweep: SweepResult, directory) -> list[Path]:
+    """For every factor, re-run the worst profile at its critical speed and save its full recording.
+
+    The worst profile is the one with the largest value of the factor at the speed of the
+    largest mean (:meth:`engine.study.SweepResult.critical`); it is re-run alone with
+    histories (``first_profile`` = that profile, so it is the same road). One file per factor
+    in ``directory`` (which must exist), named by :func:`critical_recording_name`; returns
+    the paths in factor order.
+    """
+    directory = Path(directory)
+    if not directory.is_dir():
+        raise InputError(f"record-critical: folder {str(directory)!r} does not exist")
+    runs: dict[tuple[int, int], ScenarioRun] = {}
+    paths = []
+    for name in sweep.factor_names:
+        crit = sweep.critical(name)
+        key = (crit.index, crit.worst_profile)
+        if key not in runs:
+            runs[key] = run_scenario(sweep.scenario(crit.speed_kmh), n_profiles=1, histories=True,
+                                     first_profile=crit.worst_profile)
+        note = (f"profile {crit.worst_profile} of seed {sweep.seed}: the largest {name} at its critical speed "
+                f"(sweep mean {crit.mean:.4f} ± {crit.std:.4f} over {sweep.n_profiles} profiles)")
+        path = directory / critical_recording_name(sweep, name, crit.speed_kmh)
+        paths.append(save_run_recording(runs[key], path, 0, note))
+    return paths
