@@ -15,7 +15,7 @@ import rerun.blueprint as rrb
 def run_blueprint(run) -> rrb.Blueprint:
     """Blueprint of a single-run recording of :class:`~engine.scenario.ScenarioRun` ``run``."""
     length = float(run.model.length)
-    eye = rrb.EyeControls3D(position=[0.5 * length, -1.1 * length, 0.35 * length],
+    eye = rrb.EyeControls3D(position=[0.5 * length, -0.9 * length, 0.45 * length],
                             look_target=[0.5 * length, -2.0, 0.0], eye_up=[0.0, 0.0, 1.0])
     moments = [rrb.TimeSeriesView(origin=f"/moment/{s.name}", name=f"Moment {s.name} ({s.kind}, N·m)")
                for s in run.model.sections]
@@ -37,15 +37,29 @@ def run_blueprint(run) -> rrb.Blueprint:
             ),
             column_shares=[1, 1],
         ),
-        rrb.TimePanel(timeline="time", state="expanded"),
+        rrb.TimePanel(timeline="time", state="collapsed"),
         rrb.SelectionPanel(state="collapsed"),
         rrb.BlueprintPanel(state="collapsed"),
     )
 
 
-def sweep_blueprint(factor_names: list[str]) -> rrb.Blueprint:
-    """Blueprint of a sweep recording with factors ``factor_names``."""
-    curves = [rrb.Spatial2DView(origin=f"/curves/{name}", name=f"{name} vs speed (km/h)") for name in factor_names]
+def sweep_blueprint(factor_names: list[str], bounds: dict | None = None) -> rrb.Blueprint:
+    """Blueprint of a sweep recording with factors ``factor_names``.
+
+    ``bounds``: factor name → ``((x_min, x_max), (y_min, y_max))`` visible range of its 2D
+    curve view in drawn coordinates (optional; the viewer fits the data otherwise).
+    """
+    bounds = bounds or {}
+
+    def curve_view(name: str) -> rrb.Spatial2DView:
+        view_bounds = None
+        if name in bounds:
+            (x0, x1), (y0, y1) = bounds[name]
+            view_bounds = rrb.VisualBounds2D(x_range=[x0, x1], y_range=[y0, y1])
+        return rrb.Spatial2DView(origin="/curves", contents=f"/curves/{name}/**", name=f"{name} vs speed (km/h)",
+                                 visual_bounds=view_bounds)
+
+    curves = [curve_view(name) for name in factor_names]
     series = [rrb.TimeSeriesView(origin=f"/daf/{name}", name=f"{name} (speed timeline, 0.01 km/h)")
               for name in factor_names]
     return rrb.Blueprint(

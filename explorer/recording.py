@@ -52,7 +52,7 @@ SPEED_STEPS_PER_KMH = 100  # the ``speed`` sequence timeline counts 0.01 km/h
 BEAM_VIEW_FRACTION = 0.05  # largest deflection drawn as this fraction of the bridge length
 ROAD_VIEW_FRACTION = 0.03  # largest road height drawn as this fraction of the bridge length
 ROAD_OFFSET_Y = -4.0       # m: the road profile is drawn beside the beam, not on it
-CURVE_Y_SCALE = 100.0      # 2D DAF curves: 1 unit of factor drawn as 100 units (x is km/h)
+CURVE_ASPECT = 0.5         # 2D DAF curves: height of the factor range / width of the speed range
 
 AXLE_COLORS = [(230, 85, 13), (49, 130, 189), (49, 163, 84), (117, 107, 177), (214, 39, 40),
                (140, 86, 75), (227, 119, 194), (127, 127, 127), (188, 189, 34), (23, 190, 207)]
@@ -228,12 +228,9 @@ def log_beam(rec: rr.RecordingStream, run: ScenarioRun, profile: int = 0, fps: f
                                                        radii=rr.components.Radius.ui_points(1.0)), static=True)
     xs = x[model.support_nodes]
     rec.log("/world/beam/supports", rr.Points3D(np.column_stack([xs, np.zeros_like(xs), np.zeros_like(xs)]),
-                                                radii=rr.components.Radius.ui_points(6.0), colors=(90, 90, 90),
-                                                labels=[f"support x = {v:g} m" for v in xs]), static=True)
-    values = {name: float(v[profile]) for name, v in run.factors.values.items()}
-    labels = []
-    for s in model.sections:
-        labels.append(s.name + ": " + ", ".join(f"{n} {values[n]:.3f}" for n in section_factor_names(run, s.name)))
+                                                radii=rr.components.Radius.ui_points(6.0), colors=(90, 90, 90)),
+            static=True)
+    labels = [s.name for s in model.sections]
     xc = np.array([s.x for s in model.sections])
     rec.log("/world/beam/sections", rr.Points3D(np.column_stack([xc, np.zeros_like(xc), np.zeros_like(xc)]),
                                                 radii=rr.components.Radius.ui_points(4.0), colors=(214, 39, 40),
@@ -246,22 +243,10 @@ def log_beam(rec: rr.RecordingStream, run: ScenarioRun, profile: int = 0, fps: f
     points = np.stack([axle_x, np.zeros_like(axle_x), axle_z], axis=-1).reshape(-1, 3)
     colors = [AXLE_COLORS[i % len(AXLE_COLORS)] for i in range(n_axles)]
     rec.log("/world/beam/axles", rr.Points3D.from_fields(radii=rr.components.Radius.ui_points(7.0), colors=colors,
-                                                         labels=[f"axle {i + 1}" for i in range(n_axles)]),
+                                                         labels=[str(i + 1) for i in range(n_axles)]),
             static=True)
     rec.send_columns("/world/beam/axles", indexes=indexes,
                      columns=rr.Points3D.columns(positions=points).partition(np.full(n_f, n_axles)))
-
-
-def section_factor_names(run: ScenarioRun, section: str) -> list[str]:
-    """The factors that belong to reference section ``section`` (e.g. ``C1`` → SDAF1, FSDAF1)."""
-    names = run.factors.names
-    sections = run.model.sections
-    hogging = [s.name for s in sections if s.kind == "hogging"]
-    if section.startswith("C"):
-        i = section[1:]
-        return [n for n in names if n in ("DAF", "FDAF", f"SDAF{i}", f"FSDAF{i}")]
-    j = "" if len(hogging) == 1 else section[1:]
-    return [n for n in names if n in (f"HDAF{j}", f"FHDAF{j}")]
 
 
 def log_road(rec: rr.RecordingStream, run: ScenarioRun, profile: int = 0, fps: float = BEAM_FPS) -> None:
@@ -274,7 +259,7 @@ def log_road(rec: rr.RecordingStream, run: ScenarioRun, profile: int = 0, fps: f
     strip = np.column_stack([run.road.x, np.zeros_like(run.road.x), heights])
     rec.log("/world/road/profile", rr.LineStrips3D([strip], colors=(120, 100, 60),
                                                    radii=rr.components.Radius.ui_points(1.5),
-                                                   labels=[f"road: {run.road.label or run.scenario.road.describe()}"]),
+                                                   labels=["road"]),
             static=True)
     frames = beam_frames(len(r.time), r.dt, fps)
     axle_x = r.axle_positions[frames]
@@ -372,7 +357,7 @@ def log_sweep(rec: rr.RecordingStream, sweep: SweepResult, key: str | None = Non
     On the ``speed`` sequence timeline (0.01 km/h units): ``/daf/<factor>/<key>/mean``,
     ``…/upper`` (mean + std), ``…/lower`` (mean − std), ``…/critical`` (one marker).
     Static 2D curves (x = speed in km/h, y = factor; the ``/curves/<factor>`` entity carries a
-    ``Transform3D`` scale ``(1, -CURVE_Y_SCALE, 1)`` so the factor is drawn upward):
+    ``Transform3D`` scale ``(1, -s, 1)`` so the factor is drawn upward, exaggerated ``s`` times):
     ``/curves/<factor>/<key>/mean``, ``…/band`` (two strips: mean + std, mean − std),
     ``…/critical`` (labelled point).
     """
@@ -399,8 +384,7 @@ def log_sweep(rec: rr.RecordingStream, sweep: SweepResult, key: str | None = Non
                          columns=rr.Scalars.columns(scalars=[crit.mean]))
         curves = f"/curves/{name}/{key}"
         rec.log(f"{curves}/mean", rr.LineStrips2D([np.column_stack([speeds, mean])], colors=color,
-                                                  radii=rr.components.Radius.ui_points(2.0), labels=[label]),
-                static=True)
+                                                  radii=rr.components.Radius.ui_points(2.0)), static=True)
         rec.log(f"{curves}/band", rr.LineStrips2D([np.column_stack([speeds, mean + std]),
                                                    np.column_stack([speeds, mean - std])], colors=faint,
                                                   radii=rr.components.Radius.ui_points(1.0)), static=True)
@@ -408,10 +392,14 @@ def log_sweep(rec: rr.RecordingStream, sweep: SweepResult, key: str | None = Non
             [[crit.speed_kmh, crit.mean]], colors=color, radii=rr.components.Radius.ui_points(5.0),
             labels=[f"{name} {crit.mean:.3f} ± {crit.std:.3f} at {_speed_label(crit.speed_kmh)} km/h"],
             show_labels=True), static=True)
+        rec.log(f"{curves}/name", rr.Points2D([[speeds[-1], mean[-1]]], colors=color, radii=rr.components.Radius.ui_points(1.0),
+                                              labels=[label], show_labels=True), static=True)
 
 
-def _log_curve_axes(rec: rr.RecordingStream, name: str, sweeps: list[SweepResult]) -> None:
-    """Scale transform, grid lines and tick labels of the 2D curve view of factor ``name``."""
+def curve_axes(name: str, sweeps: list[SweepResult]) -> tuple[float, float, float, float, float]:
+    """``(v0, v1, y0, y1, scale)`` of the 2D curve view of factor ``name``: speed range (km/h),
+    factor range (rounded to 0.05, covering mean ± std) and the vertical exaggeration."""
+    sweeps = [s for s in sweeps if name in s.values]
     speeds = np.concatenate([np.asarray(s.speeds_kmh, dtype=float) for s in sweeps])
     lows = np.concatenate([s.mean(name) - s.std(name) for s in sweeps])
     highs = np.concatenate([s.mean(name) + s.std(name) for s in sweeps])
@@ -421,17 +409,24 @@ def _log_curve_axes(rec: rr.RecordingStream, name: str, sweeps: list[SweepResult
     y0, y1 = math.floor(float(lows.min()) * 20) / 20, math.ceil(float(highs.max()) * 20) / 20
     if y1 - y0 < 0.05:
         y0, y1 = y0 - 0.05, y1 + 0.05
-    rec.log(f"/curves/{name}", rr.Transform3D(scale=[1.0, -CURVE_Y_SCALE, 1.0]), static=True)
-    levels = np.round(np.arange(y0, y1 + 1e-9, 0.05), 4)
-    rec.log(f"/curves/{name}/grid", rr.LineStrips2D([[[v0, y], [v1, y]] for y in levels], colors=(210, 210, 210),
-                                                    radii=rr.components.Radius.ui_points(0.5),
-                                                    labels=[f"{y:.2f}" for y in levels]), static=True)
-    step = 10.0 if v1 - v0 > 30 else (5.0 if v1 - v0 > 10 else 1.0)
+    return v0, v1, y0, y1, _nice_scale(CURVE_ASPECT * (v1 - v0) / (y1 - y0))
+
+
+def _log_curve_axes(rec: rr.RecordingStream, name: str, sweeps: list[SweepResult]) -> None:
+    """Scale transform, grid lines and tick labels of the 2D curve view of factor ``name``."""
+    v0, v1, y0, y1, y_scale = curve_axes(name, sweeps)
+    rec.log(f"/curves/{name}", rr.Transform3D(scale=[1.0, -y_scale, 1.0]), static=True)
+    y_step = 0.05 if y1 - y0 <= 0.3 else (0.1 if y1 - y0 <= 0.6 else 0.25)
+    levels = np.round(np.arange(math.ceil(y0 / y_step - 1e-9) * y_step, y1 + 1e-9, y_step), 4)
+    step = 20.0 if v1 - v0 > 100 else (10.0 if v1 - v0 > 30 else (5.0 if v1 - v0 > 10 else 1.0))
     ticks = np.arange(math.ceil(v0 / step) * step, v1 + 1e-9, step)
-    rec.log(f"/curves/{name}/speed_ticks", rr.LineStrips2D([[[v, y0], [v, y1]] for v in ticks],
-                                                           colors=(230, 230, 230),
-                                                           radii=rr.components.Radius.ui_points(0.5),
-                                                           labels=[f"{v:g} km/h" for v in ticks]), static=True)
+    thin = rr.components.Radius.ui_points(0.5)
+    rec.log(f"/curves/{name}/grid", rr.LineStrips2D(
+        [[[v0, y], [v1, y]] for y in levels] + [[[v, y0], [v, y1]] for v in ticks], colors=(225, 225, 225),
+        radii=thin), static=True)
+    rec.log(f"/curves/{name}/ticks", rr.Points2D(
+        [[v0, y] for y in levels] + [[v, y0] for v in ticks], radii=thin, colors=(150, 150, 150),
+        labels=[f"{y:.2f}" for y in levels] + [f"{v:g}" for v in ticks], show_labels=True), static=True)
 
 
 def sweep_summary_markdown(sweeps: list[SweepResult], keys: list[str]) -> str:
@@ -450,8 +445,8 @@ def sweep_summary_markdown(sweeps: list[SweepResult], keys: list[str]) -> str:
             c = s.critical(name)
             lines.append(f"| {name} | {_speed_label(c.speed_kmh)} | {c.mean:.4f} | {c.std:.4f} | {c.worst_profile} |")
         lines.append("")
-    lines.append("Curves: x = speed (km/h); the factor is drawn upward (×100 in the 2D views); "
-                 "the `speed` timeline counts 0.01 km/h.")
+    lines.append("2D curves: x = speed (km/h), the factor upward (vertically exaggerated); mean (thick), "
+                 "mean ± std (thin), critical speed (labelled point). The `speed` timeline counts 0.01 km/h.")
     return "\n".join(lines)
 
 
@@ -533,7 +528,12 @@ def save_sweep_recording(sweeps: SweepResult | Iterable[SweepResult], path) -> P
     if not items:
         raise InputError("sweep: nothing to record")
     names = _factor_union(items)
-    return write_recording(path, blueprints.sweep_blueprint(names), lambda rec: log_sweeps(rec, items),
+    bounds = {}
+    for n in names:
+        v0, v1, y0, y1, scale = curve_axes(n, items)
+        pad_v, pad_y = 0.08 * (v1 - v0), 0.15 * (y1 - y0) * scale
+        bounds[n] = ((v0 - pad_v, v1 + pad_v), (-y1 * scale - pad_y, -y0 * scale + pad_y))
+    return write_recording(path, blueprints.sweep_blueprint(names, bounds), lambda rec: log_sweeps(rec, items),
                            "amplification factors versus speed")
 
 
