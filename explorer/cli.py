@@ -84,6 +84,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--theta", default=str(WILSON_THETA), help="Wilson θ >= 1.37 (default %(default)s)")
     run.add_argument("--json", action="store_true", help="print one JSON object")
     run.add_argument("--out", help="write the time histories to FILE.csv or FILE.npz")
+    run.add_argument("--rrd", help="write a rerun recording (histories, 3D beam, factors) to FILE.rrd")
 
     bench = sub.add_parser("bench", help="measure the engine's speed")
     bench.add_argument("--json", action="store_true", help="print one JSON object")
@@ -138,6 +139,14 @@ def _check_out(path_text: str | None) -> Path | None:
     return path
 
 
+def _check_rrd(path_text: str | None) -> Path | None:
+    if not path_text:
+        return None
+    from .recording import check_rrd_path
+
+    return check_rrd_path(path_text, "rrd")
+
+
 def cmd_info(args: argparse.Namespace) -> int:
     from engine.bridge import build_bridge_model
     from engine.factors import static_envelope
@@ -160,11 +169,17 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     scenario = _scenario(args)
     out = _check_out(args.out)
+    rrd = _check_rrd(args.rrd)
     run = run_scenario(scenario)
     data = report.run_dict(run)
     if out is not None:
         report.write_histories(run, out)
         data["out"] = str(out)
+    if rrd is not None:
+        from .recording import save_run_recording
+
+        save_run_recording(run, rrd)
+        data["rrd"] = str(rrd)
     print(json.dumps(data, indent=2) if args.json else report.run_text(data))
     return 0
 

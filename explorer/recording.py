@@ -121,8 +121,18 @@ def _check_profile(run: ScenarioRun, profile: int) -> None:
         raise InputError(f"profile: must be an integer in 0..{n_p - 1}, got {profile!r}")
 
 
+def _duration(seconds) -> np.ndarray:
+    """Seconds as ``timedelta64[ns]``, rounded to the nearest ns (rerun would truncate floats)."""
+    return np.round(np.asarray(seconds, dtype=float) * 1e9).astype(np.int64).astype("timedelta64[ns]")
+
+
+def _set_time(rec: rr.RecordingStream, seconds: float, step: int) -> None:
+    rec.set_time("time", duration=_duration(seconds)[()])
+    rec.set_time("step", sequence=int(step))
+
+
 def _indexes(time: np.ndarray, steps: np.ndarray) -> list[rr.TimeColumn]:
-    return [rr.TimeColumn("time", duration=time), rr.TimeColumn("step", sequence=steps)]
+    return [rr.TimeColumn("time", duration=_duration(time)), rr.TimeColumn("step", sequence=steps)]
 
 
 def _scalars(rec: rr.RecordingStream, path: str, time: np.ndarray, steps: np.ndarray, values: np.ndarray) -> None:
@@ -159,8 +169,7 @@ def log_moments(rec: rr.RecordingStream, run: ScenarioRun, profile: int = 0) -> 
         rec.log(f"{base}/max", rr.SeriesPoints(names=f"{s.name} largest {s.kind}", markers="diamond",
                                                marker_sizes=6.0, colors=(214, 39, 40)), static=True)
         _scalars(rec, f"{base}/max", r.time[k:k + 1], steps[k:k + 1], total[k:k + 1])
-        rec.set_time("time", duration=float(r.time[k]))
-        rec.set_time("step", sequence=k)
+        _set_time(rec, r.time[k], k)
         rec.log("/events", rr.TextLog(
             f"{s.name}: largest total {s.kind} moment {abs(total[k]) / 1e3:.1f} kN·m at t = {r.time[k]:.3f} s "
             f"(front axle at x = {r.front_position[k]:.2f} m)", level="INFO"))
@@ -186,8 +195,7 @@ def log_contact(rec: rr.RecordingStream, run: ScenarioRun, profile: int = 0) -> 
         starts = np.nonzero(lost & ~np.concatenate([[False], lost[:-1]]))[0]
         ends = np.nonzero(~lost & np.concatenate([[False], lost[:-1]]))[0]
         for k, level, verb in [(k, "WARN", "loses") for k in starts] + [(k, "INFO", "regains") for k in ends]:
-            rec.set_time("time", duration=float(r.time[k]))
-            rec.set_time("step", sequence=int(k))
+            _set_time(rec, r.time[k], k)
             rec.log("/events", rr.TextLog(
                 f"axle {i + 1} {verb} contact at t = {r.time[k]:.3f} s, x = {r.axle_positions[k, i]:.2f} m "
                 f"(total force {force[k] / 1e3:.2f} kN)", level=level))

@@ -115,6 +115,8 @@ def run_text(data: dict) -> str:
     lines.append(f"  min contact force: {forces}{flag}")
     if "out" in data:
         lines.append(f"  time histories written to {data['out']}")
+    if "rrd" in data:
+        lines.append(f"  rerun recording written to {data['rrd']} (open it with: rerun {data['rrd']})")
     lines.append(f"  elapsed {data['elapsed_s']:.3f} s")
     return "\n".join(lines)
 
