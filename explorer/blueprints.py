@@ -15,7 +15,7 @@ import rerun.blueprint as rrb
 def run_blueprint(run) -> rrb.Blueprint:
     """Blueprint of a single-run recording of :class:`~engine.scenario.ScenarioRun` ``run``."""
     length = float(run.model.length)
-    eye = rrb.EyeControls3D(position=[0.5 * length, -0.9 * length, 0.45 * length],
+    eye = rrb.EyeControls3D(position=[0.45 * length, -0.75 * length, 0.5 * length],
                             look_target=[0.5 * length, -2.0, 0.0], eye_up=[0.0, 0.0, 1.0])
     moments = [rrb.TimeSeriesView(origin=f"/moment/{s.name}", name=f"Moment {s.name} ({s.kind}, N·m)")
                for s in run.model.sections]

@@ -433,7 +433,8 @@ def _log_curve_axes(rec: rr.RecordingStream, name: str, sweeps: list[SweepResult
         [[[v0, y], [v1, y]] for y in levels] + [[[v, y0], [v, y1]] for v in ticks], colors=(225, 225, 225),
         radii=thin), static=True)
     rec.log(f"/curves/{name}/ticks", rr.Points2D(
-        [[v0, y] for y in levels] + [[v, y0] for v in ticks], radii=thin, colors=(150, 150, 150),
+        [[v0 - 0.04 * (v1 - v0), y] for y in levels] + [[v, y0 - 0.06 * (y1 - y0)] for v in ticks],
+        radii=thin, colors=(150, 150, 150),
         labels=[f"{y:.2f}" for y in levels] + [f"{v:g}" for v in ticks], show_labels=True), static=True)
 
 

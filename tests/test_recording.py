@@ -400,3 +400,25 @@ def test_vbi_run_rrd_bad_path(capsys, tmp_path, name, message):
     expected = message.replace("RUN", str(target)).replace("FOLDER", str(target.parent))
     assert status == 2 and err == f"vbi: error: {expected}\n" and out == ""
     assert list(tmp_path.iterdir()) == []
+
+
+# ---------------------------------------------------------------------------
+# the README's example
+# ---------------------------------------------------------------------------
+def test_readme_rerun_example(tmp_path, monkeypatch):
+    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
+    section = readme[readme.index("## Rerun recordings"):]
+    code = section[section.index("```py\n") + 6:section.index("```\n", section.index("```py\n") + 6)]
+    monkeypatch.chdir(tmp_path)
+    namespace: dict = {}
+    exec(compile(code, "README.md", "exec"), namespace)
+    result = namespace["result"]
+    assert (tmp_path / "sweep.rrd").is_file()
+    names = sorted(p.name for p in (tmp_path / "recordings").iterdir())
+    assert names == sorted(p.name for p in namespace["paths"]) and len(names) == len(result.factor_names)
+    # the claims of the README text and the screenshot caption
+    assert "continuous-2x15_5-axle_B_HDAF_120kmh.rrd" in names and "continuous-2x15_5-axle_B_SDAF1_90kmh.rrd" in names
+    assert result.critical("HDAF").worst_profile == 7 and "120 km/h, profile 7" in readme
+    rec = Recording(tmp_path / "recordings" / "continuous-2x15_5-axle_B_HDAF_120kmh.rrd")
+    (text,) = rec.column("/summary", "TextDocument:text")
+    assert "beam ×1000, road ×20" in text[0] and "beam ×1000, road ×20" in readme
