@@ -359,7 +359,8 @@ def sweep_keys(sweeps: list[SweepResult]) -> list[str]:
     return keys
 
 
-def log_sweep(rec: rr.RecordingStream, sweep: SweepResult, key: str | None = None, color_index: int = 0) -> None:
+def log_sweep(rec: rr.RecordingStream, sweep: SweepResult, key: str | None = None, color_index: int = 0,
+              show_name: bool = False) -> None:
     """Mean ± standard deviation of every factor versus speed, with its critical speed.
 
     On the ``speed`` sequence timeline (0.01 km/h units): ``/daf/<factor>/<key>/mean``,
@@ -367,7 +368,8 @@ def log_sweep(rec: rr.RecordingStream, sweep: SweepResult, key: str | None = Non
     Static 2D curves (x = speed in km/h, y = factor; the ``/curves/<factor>`` entity carries a
     ``Transform3D`` scale ``(1, -s, 1)`` so the factor is drawn upward, exaggerated ``s`` times):
     ``/curves/<factor>/<key>/mean``, ``…/band`` (two strips: mean + std, mean − std),
-    ``…/critical`` (labelled point).
+    ``…/critical`` (labelled point) and, with ``show_name`` (several sweeps in one view),
+    ``…/name`` (the vehicle and class at the curve's end).
     """
     key = key or sweep_key(sweep)
     speeds = np.asarray(sweep.speeds_kmh, dtype=float)
@@ -400,6 +402,8 @@ def log_sweep(rec: rr.RecordingStream, sweep: SweepResult, key: str | None = Non
             [[crit.speed_kmh, crit.mean]], colors=color, radii=rr.components.Radius.ui_points(5.0),
             labels=[f"{name} {crit.mean:.3f} ± {crit.std:.3f} at {_speed_label(crit.speed_kmh)} km/h"],
             show_labels=True), static=True)
+        if not show_name:
+            continue
         rec.log(f"{curves}/name", rr.Points2D([[speeds[-1], mean[-1]]], colors=color, radii=rr.components.Radius.ui_points(1.0),
                                               labels=[label], show_labels=True), static=True)
 
@@ -463,7 +467,7 @@ def log_sweeps(rec: rr.RecordingStream, sweeps: list[SweepResult]) -> list[str]:
     """Log several sweeps (e.g. the vehicles and classes of a study) side by side; returns their keys."""
     keys = sweep_keys(sweeps)
     for i, (s, key) in enumerate(zip(sweeps, keys)):
-        log_sweep(rec, s, key, color_index=i)
+        log_sweep(rec, s, key, color_index=i, show_name=len(sweeps) > 1)
     for name in _factor_union(sweeps):
         _log_curve_axes(rec, name, [s for s in sweeps if name in s.values])
     rec.log("/summary", rr.TextDocument(sweep_summary_markdown(sweeps, keys), media_type=rr.MediaType.MARKDOWN),

@@ -257,6 +257,7 @@ def test_sweep_recording_curves_equal_the_sweep(tiny_sweep, sweep_file):
         np.testing.assert_allclose(np.array(band[1])[:, 1], mean - std, rtol=1e-6)
         (point,) = rec.column(f"/curves/{name}/{key}/critical", "Points2D:positions")
         np.testing.assert_allclose(point, [[crit.speed_kmh, crit.mean]], rtol=1e-6)
+    assert not any(e.endswith("/name") for e in rec.entities)  # one sweep: no curve names needed
     (text,) = rec.column("/summary", "TextDocument:text")
     c = tiny_sweep.critical("HDAF")
     assert f"| HDAF | {recording._speed_label(c.speed_kmh)} | {c.mean:.4f} | {c.std:.4f} | {c.worst_profile} |" in text[0]
@@ -274,6 +275,8 @@ def test_a_study_of_several_sweeps_keeps_them_apart(tiny_sweep, tmp_path):
     for s, key in zip([tiny_sweep, other, tiny_sweep], keys):
         _, values = rec.scalars(f"/daf/HDAF/{key}/mean", "speed")
         np.testing.assert_array_equal(values, s.mean("HDAF"))
+        (label,) = rec.column(f"/curves/HDAF/{key}/name", "Points2D:labels")
+        assert label == [f"{s.vehicle.name}, class C"]
 
 
 # ---------------------------------------------------------------------------
