@@ -227,6 +227,19 @@ def test_a_chosen_profile_is_recorded(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["p1.rrd"]
 
 
+def test_a_moving_force_has_no_vehicle_dofs(tmp_path):
+    scenario = Scenario(load_bridge("simply-supported-15"), load_vehicle("moving-force"), 80 * KMH,
+                        road=RoadSpec(roughness="smooth"), approach=5.0)
+    run = run_scenario(scenario)
+    rec = Recording(recording.save_run_recording(run, tmp_path / "force.rrd"))
+    assert not any(e.startswith("/vehicle") for e in rec.entities)
+    assert [s.name for s in run.model.sections] == ["C1"]
+    _, force = rec.scalars("/contact/axle1/total")
+    np.testing.assert_array_equal(force, run.result.contact_forces[0, :, 0])
+    assert np.all(force == run.scenario.vehicle.static_loads[0])
+    assert "/contact/axle1/loss_of_contact" not in rec.entities
+
+
 # ---------------------------------------------------------------------------
 # sweeps
 # ---------------------------------------------------------------------------
