@@ -51,6 +51,7 @@ BEAM_FPS = 30.0            # frames per simulated second of the 3D beam and axle
 SPEED_STEPS_PER_KMH = 100  # the ``speed`` sequence timeline counts 0.01 km/h
 BEAM_VIEW_FRACTION = 0.05  # largest deflection drawn as this fraction of the bridge length
 ROAD_VIEW_FRACTION = 0.03  # largest road height drawn as this fraction of the bridge length
+MAX_ROAD_POINTS = 50_000   # the drawn road profile is thinned to at most about this many points
 ROAD_OFFSET_Y = -4.0       # m: the road profile is drawn beside the beam, not on it
 CURVE_ASPECT = 0.5         # 2D DAF curves: height of the factor range / width of the speed range
 
@@ -258,13 +259,16 @@ def log_beam(rec: rr.RecordingStream, run: ScenarioRun, profile: int = 0, fps: f
 
 
 def log_road(rec: rr.RecordingStream, run: ScenarioRun, profile: int = 0, fps: float = BEAM_FPS) -> None:
-    """The road profile (static strip, heights in m, upward) and the tyre contact points on it."""
+    """The road profile (static strip, heights in m, upward; thinned to about :data:`MAX_ROAD_POINTS`
+    samples) and the tyre contact points on it (m, the engine's road height under each axle)."""
     r = run.result
     _, road_scale = view_scales(run, profile)
     heights = run.road.heights[min(profile, run.road.heights.shape[0] - 1)]
     rec.log("/world/road", rr.Transform3D(translation=[0.0, ROAD_OFFSET_Y, 0.0], scale=[1.0, 1.0, road_scale]),
             static=True)
-    strip = np.column_stack([run.road.x, np.zeros_like(run.road.x), heights])
+    keep = np.arange(0, len(run.road.x), max(1, math.ceil(len(run.road.x) / MAX_ROAD_POINTS)))
+    keep = np.union1d(keep, [len(run.road.x) - 1])     # a long profile file is thinned for drawing only
+    strip = np.column_stack([run.road.x[keep], np.zeros(len(keep)), heights[keep]])
     rec.log("/world/road/profile", rr.LineStrips3D([strip], colors=(120, 100, 60),
                                                    radii=rr.components.Radius.ui_points(1.5),
                                                    labels=["road"]),
@@ -519,11 +523,32 @@ def write_recording(path, blueprint, log: Callable[[rr.RecordingStream], None], 
 
 
 def save_run_recording(run: ScenarioRun, path, profile: int = 0, note: str | None = None) -> Path:
-    """Save profile ``profile`` of ``run`` (with histories) as a rerun recording at ``path`` (.rrd).
+    """Save one crossing as a rerun recording.
 
-    The file holds everything :func:`log_run` logs and the default blueprint
-    :func:`explorer.blueprints.run_blueprint`. ``note`` (optional) is added to the summary
-    (e.g. which sweep profile this is). Written atomically; returns ``path``.
+    Parameters
+    ----------
+    run : ScenarioRun
+        A run with histories (``run_scenario(..., histories=True)``).
+    path : str or Path
+        Destination ``.rrd``; its folder must exist. Written to a temporary file in the same
+        folder and renamed when complete; on any error nothing is left (an existing file is
+        kept unchanged).
+    profile : int
+        Road profile (index into the run's batch) to record.
+    note : str, optional
+        Added to the summary text (e.g. which sweep profile this is).
+
+    Returns
+    -------
+    Path
+        ``path``. The file holds what :func:`log_run` logs (timelines ``time`` in s and
+        ``step``; moments N·m sagging positive, forces N compression positive, displacements
+        m upward) and the default blueprint :func:`explorer.blueprints.run_blueprint`.
+
+    Raises
+    ------
+    InputError
+        Bad path (not ``.rrd``, missing folder), no histories, or ``profile`` out of range.
     """
     _check_profile(run, profile)
     sc = run.scenario
@@ -532,10 +557,26 @@ def save_run_recording(run: ScenarioRun, path, profile: int = 0, note: str | Non
 
 
 def save_sweep_recording(sweeps: SweepResult | Iterable[SweepResult], path) -> Path:
-    """Save one sweep or several (a study) as a rerun recording at ``path`` (.rrd); see :func:`log_sweep`.
+    """Save one sweep or several (e.g. the vehicles and classes of a study) as a rerun recording.
 
-    The default blueprint (:func:`explorer.blueprints.sweep_blueprint`) shows the 2D curves
-    and the speed-timeline plots of every factor. Written atomically; returns ``path``.
+    Parameters
+    ----------
+    sweeps : SweepResult or iterable of SweepResult
+        Each is logged by :func:`log_sweep` under its own key (:func:`sweep_keys`).
+    path : str or Path
+        Destination ``.rrd``; its folder must exist. Written atomically (temporary file, rename).
+
+    Returns
+    -------
+    Path
+        ``path``. Factors are dimensionless, speeds km/h (the ``speed`` timeline counts
+        0.01 km/h); the default blueprint (:func:`explorer.blueprints.sweep_blueprint`) shows
+        the 2D curves and the speed-timeline plots of every factor and the critical speeds.
+
+    Raises
+    ------
+    InputError
+        Bad path or no sweep given.
     """
     items = [sweeps] if isinstance(sweeps, SweepResult) else list(sweeps)
     if not items:
@@ -556,13 +597,30 @@ def critical_recording_name(sweep: SweepResult, factor: str, speed_kmh: float) -
 
 
 def record_critical(sweep: SweepResult, directory) -> list[Path]:
-    """For every factor, re-run the worst profile at its critical speed and save its full recording.
+    """For every factor, re-run the worst crossing at its critical speed and save its full recording.
 
-    The worst profile is the one with the largest value of the factor at the speed of the
-    largest mean (:meth:`engine.study.SweepResult.critical`); it is re-run alone with
-    histories (``first_profile`` = that profile, so it is the same road). One file per factor
-    in ``directory`` (which must exist), named by :func:`critical_recording_name`; returns
-    the paths in factor order.
+    The critical speed of a factor is the speed of its largest mean over the profiles, the
+    worst profile the one with the largest value there (:meth:`engine.study.SweepResult.critical`).
+    That profile is re-run alone with histories (``first_profile`` = its index, so it is the
+    same road and its factor equals the sweep's value) and saved by :func:`save_run_recording`.
+    Factors sharing a (speed, profile) share one simulation.
+
+    Parameters
+    ----------
+    sweep : SweepResult
+    directory : str or Path
+        Existing folder for the files, named by :func:`critical_recording_name`
+        (``<bridge>_<vehicle>_<class>_<factor>_<speed>kmh.rrd``, speed in km/h).
+
+    Returns
+    -------
+    list of Path
+        One path per factor, in ``sweep.factor_names`` order.
+
+    Raises
+    ------
+    InputError
+        ``directory`` does not exist.
     """
     directory = Path(directory)
     if not directory.is_dir():
