@@ -43,11 +43,14 @@ def run_blueprint(run) -> rrb.Blueprint:
     )
 
 
-def sweep_blueprint(factor_names: list[str], bounds: dict | None = None) -> rrb.Blueprint:
+def sweep_blueprint(factor_names: list[str], bounds: dict | None = None,
+                    speed_range: tuple[int, int] | None = None) -> rrb.Blueprint:
     """Blueprint of a sweep recording with factors ``factor_names``.
 
     ``bounds``: factor name → ``((x_min, x_max), (y_min, y_max))`` visible range of its 2D
     curve view in drawn coordinates (optional; the viewer fits the data otherwise).
+    ``speed_range``: ``(first, last)`` of the ``speed`` timeline (0.01 km/h) shown by the
+    time-series views (optional; the viewer's default otherwise).
     """
     bounds = bounds or {}
 
@@ -60,7 +63,13 @@ def sweep_blueprint(factor_names: list[str], bounds: dict | None = None) -> rrb.
                                  visual_bounds=view_bounds)
 
     curves = [curve_view(name) for name in factor_names]
-    series = [rrb.TimeSeriesView(origin=f"/daf/{name}", name=f"{name} (speed timeline, 0.01 km/h)")
+    axis_x = None
+    if speed_range is not None:
+        start, end = speed_range
+        axis_x = rrb.TimeAxis(view_range=rrb.TimeRange(start=rrb.TimeRangeBoundary.absolute(seq=int(start)),
+                                                       end=rrb.TimeRangeBoundary.absolute(seq=int(end))))
+    series = [rrb.TimeSeriesView(origin=f"/daf/{name}", name=f"{name} (speed timeline, 0.01 km/h)", axis_x=axis_x,
+                                 plot_legend=rrb.PlotLegend(corner="LeftTop"))
               for name in factor_names]
     return rrb.Blueprint(
         rrb.Horizontal(

@@ -587,7 +587,11 @@ def save_sweep_recording(sweeps: SweepResult | Iterable[SweepResult], path) -> P
         v0, v1, y0, y1, scale = curve_axes(n, items)
         pad_v, pad_y = 0.08 * (v1 - v0), 0.15 * (y1 - y0) * scale
         bounds[n] = ((v0 - pad_v, v1 + pad_v), (-y1 * scale - pad_y, -y0 * scale + pad_y))
-    return write_recording(path, blueprints.sweep_blueprint(names, bounds), lambda rec: log_sweeps(rec, items),
+    seq = np.concatenate([speed_sequence(s.speeds_kmh) for s in items])
+    pad = max(1, int(0.03 * (seq.max() - seq.min())))
+    speed_range = (int(seq.min()) - pad, int(seq.max()) + pad)
+    return write_recording(path, blueprints.sweep_blueprint(names, bounds, speed_range),
+                           lambda rec: log_sweeps(rec, items),
                            "amplification factors versus speed")
 
 
