@@ -1,16 +1,36 @@
-"""Speed sweeps: the same random road profiles crossed at a series of speeds.
+"""Speed sweeps and studies: the same random road profiles crossed at a series of speeds.
 
 :func:`sweep` runs one (bridge, vehicle, road class) over a list of speeds with
 ``n_profiles`` profiles that depend only on ``(seed, profile index)``, so profile
 ``k`` is the same road at every speed and in every batch. :class:`SweepResult`
 holds every factor of SPEC §5 per speed and profile, with their means, standard
-deviations and critical speeds.
+deviations and critical speeds. :func:`run_study` runs a :class:`StudySpec`
+(lists of bridges, vehicles, classes) — :func:`paper_study` is the published one.
+
+Work units
+----------
+One :class:`WorkUnit` is *all* profiles of one (bridge, vehicle, class) at one speed,
+integrated as one batch. Every unit is computed by the same function on the same
+inputs wherever it runs (this process, local worker processes, a Dask cluster), so the
+numbers are bit-identical for any number of workers, any scheduler and any order. Units
+can be saved to a :class:`~engine.study_store.UnitStore` as they complete and skipped
+on a resumed run.
+
+Units: speeds in km/h at this interface (m/s inside the engine), x in m from the
+bridge's left end, factors dimensionless.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import hashlib
+import json
+import math
 import time
+import tomllib
 from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Iterable
 
 import numpy as np
 
@@ -21,6 +41,11 @@ from .scenario import KMH, RoadSpec, Scenario, run_scenario
 from .vehicle import Vehicle
 
 STD_DDOF = 1  # standard deviations over profiles are sample standard deviations (n - 1)
+LOCATION_KEYS = ("max_sagging_x", "max_hogging_x")  # per-unit arrays that are not factors
+PAPER_SPEEDS = "10:120:1.08"  # km/h: SPEC §6, 0.3 m/s increments
+PAPER_BRIDGES = ("simply-supported-15", "continuous-2x15")
+PAPER_VEHICLES = ("2-axle", "5-axle")
+PAPER_CLASSES = ("A", "B")
 
 
 @dataclass(frozen=True)
@@ -76,15 +101,29 @@ class SweepResult:
     def factor_names(self) -> list[str]:
         return list(self.values)
 
+    @property
+    def n_simulations(self) -> int:
+        """Number of crossings in the sweep (speeds × profiles)."""
+        return len(self.speeds_kmh) * self.n_profiles
+
     def mean(self, name: str) -> np.ndarray:
-        """(n_speeds,) mean of factor ``name`` over the profiles."""
-        return self.values[name].mean(axis=1)
+        """(n_speeds,) mean of factor ``name`` (or ``"max_sagging_x"``/``"max_hogging_x"``, m) over the profiles."""
+        return self._array(name).mean(axis=1)
 
     def std(self, name: str) -> np.ndarray:
         """(n_speeds,) sample standard deviation (ddof = :data:`STD_DDOF`) over the profiles (0 for one profile)."""
         if self.n_profiles <= STD_DDOF:
             return np.zeros(len(self.speeds_kmh))
-        return self.values[name].std(axis=1, ddof=STD_DDOF)
+        return self._array(name).std(axis=1, ddof=STD_DDOF)
+
+    def _array(self, name: str) -> np.ndarray:
+        if name in LOCATION_KEYS:
+            return getattr(self, name)
+        try:
+            return self.values[name]
+        except KeyError:
+            raise InputError(f"factor: {name!r} is not a factor of this sweep "
+                             f"(choose from {', '.join(self.values)})") from None
 
     def critical(self, name: str) -> Critical:
         """The speed of the highest mean of factor ``name`` (first one on ties)."""
@@ -99,13 +138,45 @@ class SweepResult:
                         road=RoadSpec(roughness=self.roughness, seed=self.seed), approach=self.approach,
                         integrator=self.integrator, dt=self.dt, theta=self.theta)
 
+    def to_dataframe(self, summary: bool = False):
+        """A pandas DataFrame (pandas must be installed).
 
+        ``summary=False``: one row per (speed, profile) with ``speed_kmh``, ``profile``, every
+        factor and ``max_sagging_x_m``/``max_hogging_x_m``. ``summary=True``: one row per speed
+        with ``<factor>_mean`` and ``<factor>_std`` columns (and the same for the two locations).
+        """
+        pd = _pandas()
+        n_s, n_p = len(self.speeds_kmh), self.n_profiles
+        if summary:
+            columns: dict[str, Any] = {"speed_kmh": self.speeds_kmh}
+            for name in [*self.values, *LOCATION_KEYS]:
+                label = f"{name}_m" if name in LOCATION_KEYS else name
+                columns[f"{label}_mean"] = self.mean(name)
+                columns[f"{label}_std"] = self.std(name)
+            return pd.DataFrame(columns)
+        columns = {"speed_kmh": np.repeat(self.speeds_kmh, n_p), "profile": np.tile(np.arange(n_p), n_s)}
+        columns |= {name: v.reshape(-1) for name, v in self.values.items()}
+        columns |= {"max_sagging_x_m": self.max_sagging_x.reshape(-1), "max_hogging_x_m": self.max_hogging_x.reshape(-1)}
+        return pd.DataFrame(columns)
+
+
+def _pandas():
+    try:
+        import pandas
+    except ImportError:
+        raise ImportError("to_dataframe() needs pandas: pip install pandas") from None
+    return pandas
+
+
+# ---------------------------------------------------------------------------
+# inputs
+# ---------------------------------------------------------------------------
 def speed_range(text: str) -> np.ndarray:
     """Speeds (km/h) from ``"start:stop:step"``: start, start + step, … up to stop, stop always included.
 
     A single number gives one speed. Raises :class:`InputError` naming ``speeds``.
     """
-    parts = text.split(":")
+    parts = str(text).split(":")
     try:
         numbers = [float(p) for p in parts]
     except ValueError:
@@ -118,29 +189,150 @@ def speed_range(text: str) -> np.ndarray:
     if start <= 0 or stop < start or step <= 0:
         raise InputError(f"speeds: need 0 < START <= STOP and STEP > 0, got {text!r}")
     count = int(np.floor((stop - start) / step + 1e-9)) + 1
+    if count > 100_000:
+        raise InputError(f"speeds: {text!r} gives {count} speeds (at most 100000)")
     speeds = start + step * np.arange(count)
     if stop - speeds[-1] > 1e-9 * max(1.0, stop):
         speeds = np.append(speeds, stop)
     return np.round(speeds, 10)
 
 
-def sweep(bridge: Bridge, vehicle: Vehicle, roughness: str, speeds_kmh, n_profiles: int = 100,
-          seed: int = 1, approach: float = 100.0, dt: float = 0.002, integrator: str = "wilson",
-          theta: float = WILSON_THETA) -> SweepResult:
-    """Cross ``n_profiles`` random profiles of class ``roughness`` at every speed (km/h).
-
-    Every speed is one batch of all the profiles, so the numbers do not depend on how the
-    speeds are later distributed over workers.
-    """
-    start = time.perf_counter()
-    speeds = np.asarray(speeds_kmh, dtype=float).reshape(-1)
+def _speeds(speeds_kmh) -> np.ndarray:
+    if isinstance(speeds_kmh, str):
+        return speed_range(speeds_kmh)
+    try:
+        speeds = np.asarray(speeds_kmh, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise InputError(f"speeds: expected numbers in km/h, got {speeds_kmh!r}") from None
     if len(speeds) == 0:
         raise InputError("speeds: no speed given")
+    if not np.all(np.isfinite(speeds)) or np.any(speeds <= 0):
+        raise InputError(f"speeds: every speed must be finite and > 0 km/h, got {speeds_kmh!r}")
+    if len(np.unique(speeds)) != len(speeds):
+        raise InputError("speeds: a speed is listed twice")
+    return speeds
+
+
+def _profiles(n_profiles) -> int:
     if isinstance(n_profiles, bool) or not isinstance(n_profiles, (int, np.integer)) or n_profiles < 1:
         raise InputError(f"profiles: must be an integer >= 1, got {n_profiles!r}")
-    rows = [sweep_speed(bridge, vehicle, roughness, float(v), n_profiles, seed, approach, dt, integrator, theta)
-            for v in speeds]
-    result = combine(bridge, vehicle, roughness, seed, n_profiles, speeds, rows, approach, dt, integrator, theta)
+    return int(n_profiles)
+
+
+def _bridge(bridge: Bridge | str | Path) -> Bridge:
+    from .presets import load_bridge
+
+    return bridge if isinstance(bridge, Bridge) else load_bridge(bridge)
+
+
+def _vehicle(vehicle: Vehicle | str | Path) -> Vehicle:
+    from .presets import load_vehicle
+
+    return vehicle if isinstance(vehicle, Vehicle) else load_vehicle(vehicle)
+
+
+# ---------------------------------------------------------------------------
+# work units
+# ---------------------------------------------------------------------------
+@dataclass(frozen=True)
+class WorkUnit:
+    """All ``n_profiles`` profiles of one (bridge, vehicle, road class) at one speed (km/h).
+
+    Picklable: it is what local worker processes and Dask workers receive.
+    """
+
+    bridge: Bridge
+    vehicle: Vehicle
+    roughness: str
+    speed_kmh: float
+    n_profiles: int
+    seed: int = 1
+    approach: float = 100.0
+    dt: float = 0.002
+    integrator: str = "wilson"
+    theta: float = WILSON_THETA
+
+    def scenario(self) -> Scenario:
+        """The crossing of this unit (validates every setting)."""
+        return Scenario(bridge=self.bridge, vehicle=self.vehicle, speed=self.speed_kmh * KMH,
+                        road=RoadSpec(roughness=self.roughness, seed=self.seed), approach=self.approach,
+                        integrator=self.integrator, dt=self.dt, theta=self.theta)
+
+    def settings(self) -> dict:
+        """Every input of the unit as a JSON-ready dict (what its results depend on)."""
+        data = dataclasses.asdict(self)
+        data["theta"] = self.theta if self.integrator == "wilson" else None
+        return data
+
+    @property
+    def digest(self) -> str:
+        """A short hash of :meth:`settings` (changes whenever any input changes)."""
+        text = json.dumps(self.settings(), sort_keys=True)
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+    @property
+    def group(self) -> tuple[str, str, str]:
+        """``(bridge name, vehicle name, road class)`` — the sweep this unit belongs to."""
+        return (self.bridge.name, self.vehicle.name, self.roughness)
+
+    @property
+    def n_steps(self) -> int:
+        """Time steps of one crossing (the same formula as :func:`engine.simulate.crossing_grid`)."""
+        distance = self.approach + sum(self.bridge.spans) + self.vehicle.length
+        return max(1, math.ceil(distance / (self.speed_kmh * KMH * self.dt) - 1e-9))
+
+    @property
+    def cost(self) -> float:
+        """Relative cost (steps × profiles), for ordering and the progress estimate."""
+        return float(self.n_steps * self.n_profiles)
+
+
+def run_unit(unit: WorkUnit) -> dict[str, np.ndarray]:
+    """Compute one work unit: factor name → (n_profiles,) plus ``max_sagging_x``/``max_hogging_x`` (m)."""
+    return sweep_speed(unit.bridge, unit.vehicle, unit.roughness, unit.speed_kmh, unit.n_profiles, unit.seed,
+                       unit.approach, unit.dt, unit.integrator, unit.theta)
+
+
+def sweep_units(bridge: Bridge, vehicle: Vehicle, roughness: str, speeds_kmh, n_profiles: int = 100,
+                seed: int = 1, approach: float = 100.0, dt: float = 0.002, integrator: str = "wilson",
+                theta: float = WILSON_THETA) -> list[WorkUnit]:
+    """The validated work units of one sweep, one per speed, in speed order."""
+    speeds = _speeds(speeds_kmh)
+    n_profiles = _profiles(n_profiles)
+    units = [WorkUnit(bridge, vehicle, RoadSpec(roughness=roughness).roughness, float(v), n_profiles,
+                      seed, approach, dt, integrator, theta) for v in speeds]
+    units[0].scenario()  # validates seed, approach, dt, integrator, theta (speeds are checked above)
+    return units
+
+
+def sweep(bridge: Bridge | str, vehicle: Vehicle | str, roughness: str, speeds_kmh, n_profiles: int = 100,
+          seed: int = 1, approach: float = 100.0, dt: float = 0.002, integrator: str = "wilson",
+          theta: float = WILSON_THETA, *, workers: int = 1, scheduler=None, store=None, resume: bool = False,
+          progress: bool | Callable = False) -> SweepResult:
+    """Cross ``n_profiles`` random profiles of class ``roughness`` at every speed.
+
+    Parameters
+    ----------
+    bridge, vehicle : :class:`Bridge` / :class:`Vehicle`, or a preset name or TOML path.
+    roughness : ISO 8608 class ``"smooth"``, ``"A"`` .. ``"E"``.
+    speeds_kmh : speeds in km/h: a sequence of numbers or a ``"start:stop:step"`` string.
+    n_profiles : profiles per speed (the same profiles ``0 .. n_profiles - 1`` at every speed).
+    seed : random seed of the profiles (profile ``k`` depends only on ``(seed, k)``).
+    approach : road before the bridge (m); dt : time step (s); integrator, theta : time scheme.
+    workers : local worker processes (1 = this process).
+    scheduler : a Dask ``distributed.Client`` or a scheduler address (``"tcp://host:8786"``).
+    store : a folder (or :class:`~engine.study_store.UnitStore`) where every finished unit is saved.
+    resume : skip units already saved in ``store`` with identical settings.
+    progress : ``True`` for a tqdm bar on stderr, or a callable ``(unit, done, total)``.
+
+    Every speed is one batch of all the profiles (one work unit), so the numbers do not depend
+    on ``workers``, ``scheduler`` or a resumed run: they are bit-identical.
+    """
+    start = time.perf_counter()
+    bridge, vehicle = _bridge(bridge), _vehicle(vehicle)
+    units = sweep_units(bridge, vehicle, roughness, speeds_kmh, n_profiles, seed, approach, dt, integrator, theta)
+    rows = execute_units(units, workers=workers, scheduler=scheduler, store=store, resume=resume, progress=progress)
+    result = _combine_units(units, rows)
     result.elapsed_s = time.perf_counter() - start
     return result
 
@@ -166,7 +358,7 @@ def combine(bridge: Bridge, vehicle: Vehicle, roughness: str, seed: int, n_profi
             rows: list[dict[str, np.ndarray]], approach: float = 100.0, dt: float = 0.002,
             integrator: str = "wilson", theta: float = WILSON_THETA) -> SweepResult:
     """Assemble per-speed work-unit results (from :func:`sweep_speed`) into a :class:`SweepResult`."""
-    names = [n for n in rows[0] if n not in ("max_sagging_x", "max_hogging_x")]
+    names = [n for n in rows[0] if n not in LOCATION_KEYS]
     values = {n: np.stack([r[n] for r in rows]) for n in names}
     check_finite_result("sweep", *values.values())
     return SweepResult(bridge=bridge, vehicle=vehicle, roughness=roughness, seed=seed, n_profiles=n_profiles,
@@ -174,3 +366,205 @@ def combine(bridge: Bridge, vehicle: Vehicle, roughness: str, seed: int, n_profi
                        max_sagging_x=np.stack([r["max_sagging_x"] for r in rows]),
                        max_hogging_x=np.stack([r["max_hogging_x"] for r in rows]),
                        approach=approach, dt=dt, integrator=integrator, theta=theta)
+
+
+def _combine_units(units: list[WorkUnit], rows: list[dict[str, np.ndarray]]) -> SweepResult:
+    """A :class:`SweepResult` from the units of one sweep (sorted by speed) and their rows."""
+    order = np.argsort([u.speed_kmh for u in units], kind="stable")
+    units, rows = [units[i] for i in order], [rows[i] for i in order]
+    u = units[0]
+    return combine(u.bridge, u.vehicle, u.roughness, u.seed, u.n_profiles, [v.speed_kmh for v in units], rows,
+                   u.approach, u.dt, u.integrator, u.theta)
+
+
+def execute_units(units: list[WorkUnit], *, workers: int = 1, scheduler=None, store=None, resume: bool = False,
+                  progress: bool | Callable = False, loaded: list | None = None) -> list[dict[str, np.ndarray]]:
+    """Results of ``units`` (same order), computed here, in local processes or on Dask.
+
+    See :func:`engine.study_exec.execute` (Ctrl-C stops the workers; finished units stay in ``store``).
+    """
+    from .study_exec import execute
+
+    return execute(units, workers=workers, scheduler=scheduler, store=store, resume=resume, progress=progress,
+                   loaded=loaded)
+
+
+# ---------------------------------------------------------------------------
+# studies
+# ---------------------------------------------------------------------------
+STUDY_KEYS = ("name", "bridges", "vehicles", "classes", "speeds", "profiles", "seed", "approach", "dt",
+              "integrator", "theta")
+STUDY_REQUIRED = ("bridges", "vehicles", "classes")
+
+
+@dataclass(frozen=True)
+class StudySpec:
+    """A study: every (bridge, vehicle, class) crossed at every speed with the same profiles.
+
+    ``speeds_kmh`` in km/h, ``approach`` in m, ``dt`` in s. Use :func:`paper_study` for the
+    published study and :func:`load_study` for a TOML file.
+    """
+
+    bridges: tuple[Bridge, ...]
+    vehicles: tuple[Vehicle, ...]
+    classes: tuple[str, ...]
+    speeds_kmh: tuple[float, ...]
+    n_profiles: int = 100
+    seed: int = 1
+    approach: float = 100.0
+    dt: float = 0.002
+    integrator: str = "wilson"
+    theta: float = WILSON_THETA
+    name: str = "study"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "bridges", tuple(_bridge(b) for b in self.bridges))
+        object.__setattr__(self, "vehicles", tuple(_vehicle(v) for v in self.vehicles))
+        for key in ("bridges", "vehicles", "classes"):
+            items = getattr(self, key)
+            if len(items) == 0:
+                raise InputError(f"{key}: the study needs at least one")
+            names = [getattr(i, "name", i) for i in items]
+            duplicate = next((n for n in names if names.count(n) > 1), None)
+            if duplicate is not None:
+                raise InputError(f"{key}: {duplicate!r} is listed twice")
+        object.__setattr__(self, "classes", tuple(RoadSpec(roughness=c).roughness for c in self.classes))
+        object.__setattr__(self, "speeds_kmh", tuple(float(v) for v in _speeds(self.speeds_kmh)))
+        _profiles(self.n_profiles)
+        self.units()[0].scenario()  # validates seed, approach, dt, integrator, theta
+
+    def with_overrides(self, **changes) -> "StudySpec":
+        """A copy with some fields replaced (e.g. ``n_profiles=10``)."""
+        return dataclasses.replace(self, **{k: v for k, v in changes.items() if v is not None})
+
+    def units(self) -> list[WorkUnit]:
+        """Every work unit, grouped by (bridge, vehicle, class), speeds ascending."""
+        return [WorkUnit(b, v, c, s, self.n_profiles, self.seed, self.approach, self.dt, self.integrator, self.theta)
+                for b in self.bridges for v in self.vehicles for c in self.classes for s in self.speeds_kmh]
+
+    @property
+    def n_simulations(self) -> int:
+        return len(self.bridges) * len(self.vehicles) * len(self.classes) * len(self.speeds_kmh) * self.n_profiles
+
+
+def paper_study(n_profiles: int = 100, speeds_kmh=PAPER_SPEEDS, seed: int = 1) -> StudySpec:
+    """The published study (SPEC §6): both preset bridges and trucks, classes A and B."""
+    return StudySpec(bridges=PAPER_BRIDGES, vehicles=PAPER_VEHICLES, classes=PAPER_CLASSES,
+                     speeds_kmh=_speeds(speeds_kmh), n_profiles=n_profiles, seed=seed, name="paper")
+
+
+def load_study(path: str | Path) -> StudySpec:
+    """A :class:`StudySpec` from a TOML file (strict: unknown or missing keys are errors).
+
+    Keys: ``bridges``, ``vehicles`` (lists of preset names or TOML paths, relative to the
+    file's folder), ``classes`` (list), and optional ``name``, ``speeds`` (``"start:stop:step"``
+    km/h or a list of km/h; default ``"10:120:1.08"``), ``profiles`` (100), ``seed`` (1),
+    ``approach`` (m, 100), ``dt`` (s, 0.002), ``integrator`` (``"wilson"``), ``theta``.
+    """
+    path = Path(path)
+    where = f"study {path.name}"
+    try:
+        with path.open("rb") as handle:
+            data = tomllib.load(handle)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{where}: does not parse as TOML: {exc}") from None
+    except OSError as exc:
+        raise InputError(f"config: cannot read {str(path)!r}: {exc.strerror}") from None
+    unknown = [k for k in data if k not in STUDY_KEYS]
+    if unknown:
+        raise InputError(f"{where}: unknown key {unknown[0]!r} (allowed: {', '.join(STUDY_KEYS)})")
+    missing = [k for k in STUDY_REQUIRED if k not in data]
+    if missing:
+        raise InputError(f"{where}: missing key {missing[0]!r}")
+
+    def names(key: str) -> list[str]:
+        value = data[key]
+        if isinstance(value, str):
+            value = [value]
+        if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+            raise InputError(f"{where}: {key} must be a list of names, got {value!r}")
+        return value
+
+    def located(name: str):
+        candidate = path.parent / name
+        return candidate if name.endswith(".toml") and candidate.is_file() else name
+
+    def typed(key: str, kind, default):
+        value = data.get(key, default)
+        if kind is int and (isinstance(value, bool) or not isinstance(value, int)):
+            raise InputError(f"{where}: {key} must be an integer, got {value!r}")
+        if kind is float:
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise InputError(f"{where}: {key} must be a number, got {value!r}")
+            value = float(value)
+        if kind is str and not isinstance(value, str):
+            raise InputError(f"{where}: {key} must be a string, got {value!r}")
+        return value
+
+    speeds = data.get("speeds", PAPER_SPEEDS)
+    if not isinstance(speeds, (str, list)):
+        raise InputError(f"{where}: speeds must be \"start:stop:step\" or a list of km/h, got {speeds!r}")
+    return StudySpec(
+        bridges=tuple(_bridge(located(n)) for n in names("bridges")),
+        vehicles=tuple(_vehicle(located(n)) for n in names("vehicles")),
+        classes=tuple(names("classes")), speeds_kmh=_speeds(speeds),
+        n_profiles=typed("profiles", int, 100), seed=typed("seed", int, 1),
+        approach=typed("approach", float, 100.0), dt=typed("dt", float, 0.002),
+        integrator=typed("integrator", str, "wilson"), theta=typed("theta", float, WILSON_THETA),
+        name=typed("name", str, path.stem),
+    )
+
+
+@dataclass
+class StudyResult:
+    """The sweeps of a study: ``sweeps[(bridge name, vehicle name, class)]`` → :class:`SweepResult`.
+
+    ``elapsed_s``: wall time of the whole study (s); ``n_loaded_units``: units taken from a
+    resume store instead of being computed.
+    """
+
+    spec: StudySpec
+    sweeps: dict[tuple[str, str, str], SweepResult]
+    elapsed_s: float = 0.0
+    n_loaded_units: int = 0
+
+    @property
+    def n_simulations(self) -> int:
+        return sum(s.n_simulations for s in self.sweeps.values())
+
+    def to_dataframe(self, summary: bool = False):
+        """All sweeps in one pandas DataFrame with ``bridge``, ``vehicle``, ``roughness`` columns first."""
+        pd = _pandas()
+        frames = []
+        for (b, v, c), result in self.sweeps.items():
+            frame = result.to_dataframe(summary=summary)
+            frame.insert(0, "roughness", c)
+            frame.insert(0, "vehicle", v)
+            frame.insert(0, "bridge", b)
+            frames.append(frame)
+        return pd.concat(frames, ignore_index=True)
+
+
+def run_study(spec: StudySpec, *, workers: int = 1, scheduler=None, store=None, resume: bool = False,
+              progress: bool | Callable = False) -> StudyResult:
+    """Run every work unit of ``spec`` (see :func:`sweep` for the options) and group them into sweeps."""
+    start = time.perf_counter()
+    units = spec.units()
+    loaded: list[WorkUnit] = []
+    rows = execute_units(units, workers=workers, scheduler=scheduler, store=store, resume=resume,
+                         progress=progress, loaded=loaded)
+    sweeps = {}
+    for group in _groups(units):
+        indices = [i for i, u in enumerate(units) if u.group == group]
+        sweeps[group] = _combine_units([units[i] for i in indices], [rows[i] for i in indices])
+    elapsed = time.perf_counter() - start
+    for result in sweeps.values():
+        result.elapsed_s = elapsed
+    return StudyResult(spec, sweeps, elapsed, len(loaded))
+
+
+def _groups(units: Iterable[WorkUnit]) -> list[tuple[str, str, str]]:
+    seen: dict[tuple[str, str, str], None] = {}
+    for u in units:
+        seen.setdefault(u.group, None)
+    return list(seen)

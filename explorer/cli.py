@@ -1,4 +1,4 @@
-"""The ``vbi`` command line: ``vbi info``, ``vbi run``, ``vbi bench``.
+"""The ``vbi`` command line: ``vbi info``, ``vbi run``, ``vbi sweep``, ``vbi study``, ``vbi bench``.
 
 Bad input prints one line ``vbi: error: <field>: <problem>`` and exits with
 status 2 before anything is written.
@@ -84,6 +84,10 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--theta", default=str(WILSON_THETA), help="Wilson θ >= 1.37 (default %(default)s)")
     run.add_argument("--json", action="store_true", help="print one JSON object")
     run.add_argument("--out", help="write the time histories to FILE.csv or FILE.npz")
+
+    from . import studies
+
+    studies.add_parsers(sub, scenario_options)
 
     bench = sub.add_parser("bench", help="measure the engine's speed")
     bench.add_argument("--json", action="store_true", help="print one JSON object")
@@ -180,7 +184,19 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
-COMMANDS = {"info": cmd_info, "run": cmd_run, "bench": cmd_bench}
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from . import studies
+
+    return studies.cmd_sweep(args)
+
+
+def cmd_study(args: argparse.Namespace) -> int:
+    from . import studies
+
+    return studies.cmd_study(args)
+
+
+COMMANDS = {"info": cmd_info, "run": cmd_run, "sweep": cmd_sweep, "study": cmd_study, "bench": cmd_bench}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,0 +1,234 @@
+"""Running work units: in this process, in local worker processes, or on a Dask cluster.
+
+Every unit is computed by :func:`engine.study.run_unit` on the same inputs wherever it runs,
+so the results do not depend on where or in which order units run. Local workers are
+started with the ``spawn`` method and single-threaded BLAS (``OPENBLAS_NUM_THREADS`` etc.
+set to 1, as the command line does for itself); Dask's nanny starts its workers with the
+same settings by default. Units are handed out most expensive first (low speeds), which
+balances the workers.
+
+Ctrl-C (``KeyboardInterrupt``) stops cleanly: local workers ignore SIGINT and are
+terminated by the parent, pending Dask tasks are cancelled, and every unit finished
+before the interrupt is already saved in the store.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import multiprocessing
+import os
+import signal
+import sys
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from typing import Callable
+
+import numpy as np
+
+from .errors import InputError
+from .study_store import UnitStore
+
+BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+DEFAULT_SCHEDULER_TIMEOUT = 10.0  # s, to connect to a Dask scheduler
+
+
+def check_workers(workers) -> int:
+    """``workers`` as an integer >= 1 or :class:`InputError` naming ``workers``."""
+    if isinstance(workers, str):
+        try:
+            workers = int(workers)
+        except ValueError:
+            raise InputError(f"workers: must be an integer >= 1, got {workers!r}") from None
+    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
+        raise InputError(f"workers: must be an integer >= 1, got {workers!r}")
+    return int(workers)
+
+
+def connect(address: str, timeout: float = DEFAULT_SCHEDULER_TIMEOUT):
+    """A ``distributed.Client`` connected to the scheduler at ``address``, or :class:`InputError`.
+
+    ``timeout`` (s) bounds the wait for an unreachable scheduler.
+    """
+    if not isinstance(address, str) or not address.strip():
+        raise InputError(f"scheduler: expected an address such as tcp://127.0.0.1:8786, got {address!r}")
+    try:
+        import logging
+
+        from distributed import Client
+    except ImportError:
+        raise InputError("scheduler: needs dask.distributed (pip install 'vbi-explorer[distributed]')") from None
+    quiet = [logging.getLogger(name) for name in ("distributed", "distributed.client", "distributed.comm")]
+    levels = [logger.level for logger in quiet]
+    for logger in quiet:
+        logger.setLevel(logging.CRITICAL)
+    try:
+        return Client(address, timeout=timeout, set_as_default=False)
+    except (OSError, TimeoutError, ValueError) as exc:
+        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise InputError(f"scheduler: cannot reach {address!r} within {timeout:g} s ({reason})") from None
+    finally:
+        for logger, level in zip(quiet, levels):
+            logger.setLevel(level)
+
+
+class _Progress:
+    """A tqdm bar on stderr: simulations done / total, ETA weighted by each unit's cost."""
+
+    def __init__(self, units, done: list[bool]) -> None:
+        from tqdm import tqdm
+
+        self.total_sims = sum(u.n_profiles for u in units)
+        self.done_sims = sum(u.n_profiles for u, d in zip(units, done) if d)
+        total_cost = sum(u.cost for u in units) or 1.0
+        self.scale = self.total_sims / total_cost  # cost → "equivalent simulations"
+        self.cost_done = sum(u.cost for u, d in zip(units, done) if d)
+        initial = self.cost_done * self.scale
+        self.bar = tqdm(total=self.total_sims, initial=initial, file=sys.stderr, unit="sim", dynamic_ncols=True,
+                        bar_format="{desc} {percentage:3.0f}%|{bar}| [{elapsed}<{remaining}]",
+                        desc=self._label(), smoothing=0.1)
+
+    def _label(self) -> str:
+        return f"simulations {self.done_sims}/{self.total_sims}"
+
+    def __call__(self, unit, n_done: int, n_total: int) -> None:
+        self.done_sims += unit.n_profiles
+        self.bar.set_description_str(self._label(), refresh=False)
+        self.cost_done += unit.cost
+        target = self.total_sims if self.done_sims >= self.total_sims else min(self.total_sims, self.cost_done * self.scale)
+        self.bar.update(target - self.bar.n)
+
+    def close(self) -> None:
+        self.bar.close()
+
+
+def execute(units, *, workers: int = 1, scheduler=None, store=None, resume: bool = False,
+            progress: bool | Callable = False, loaded: list | None = None,
+            scheduler_timeout: float = DEFAULT_SCHEDULER_TIMEOUT) -> list[dict[str, np.ndarray]]:
+    """Results of every unit (in the order of ``units``).
+
+    Parameters
+    ----------
+    units : list of :class:`~engine.study.WorkUnit`.
+    workers : local processes (1 = this process); ignored with ``scheduler``.
+    scheduler : a ``distributed.Client`` or a scheduler address (connected with ``scheduler_timeout`` s).
+    store : folder or :class:`UnitStore`; every finished unit is saved there at once.
+    resume : take units already in ``store`` (same settings) instead of computing them.
+    progress : ``True`` for a tqdm bar on stderr, or a callable ``(unit, units done, units total)``.
+    loaded : if a list, the units taken from the store are appended to it.
+    """
+    from .study import run_unit
+
+    workers = check_workers(workers)
+    if scheduler is not None and workers > 1:
+        raise InputError("workers: choose either --workers or --scheduler")
+    if resume and store is None:
+        raise InputError("resume: needs a store (the output folder) to resume from")
+    store = UnitStore(store) if store is not None and not isinstance(store, UnitStore) else store
+    client, own_client = None, False
+    if scheduler is not None:
+        if isinstance(scheduler, str):
+            client, own_client = connect(scheduler, scheduler_timeout), True
+        else:
+            client = scheduler
+    try:
+        results: list = [None] * len(units)
+        if resume:
+            for i, unit in enumerate(units):
+                results[i] = store.load(unit)
+                if results[i] is not None and loaded is not None:
+                    loaded.append(unit)
+        done = [r is not None for r in results]
+        bar = _Progress(units, done) if progress is True else None
+        report = bar if bar is not None else (progress if callable(progress) else None)
+        todo = sorted((i for i, d in enumerate(done) if not d), key=lambda i: -units[i].cost)
+        n_done = sum(done)
+
+        def finished(i: int, row: dict) -> None:
+            nonlocal n_done
+            if store is not None:
+                store.save(units[i], row)
+            results[i] = row
+            n_done += 1
+            if report is not None:
+                report(units[i], n_done, len(units))
+
+        try:
+            if client is not None:
+                _run_dask(client, units, todo, finished)
+            elif workers > 1 and len(todo) > 1:
+                _run_local_pool(units, todo, min(workers, len(todo)), finished)
+            else:
+                for i in todo:
+                    finished(i, run_unit(units[i]))
+        finally:
+            if bar is not None:
+                bar.close()
+        return results
+    finally:
+        if own_client:
+            with contextlib.suppress(Exception):
+                client.close()
+
+
+# ---------------------------------------------------------------------------
+# local processes
+# ---------------------------------------------------------------------------
+def _worker_init() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C and terminates workers
+
+
+@contextlib.contextmanager
+def _single_threaded_blas():
+    saved = {name: os.environ.get(name) for name in BLAS_THREAD_VARIABLES}
+    os.environ.update({name: "1" for name in BLAS_THREAD_VARIABLES})
+    try:
+        yield
+    finally:
+        for name, value in saved.items():
+            if value is None:
+                os.environ.pop(name, None)
+            else:
+                os.environ[name] = value
+
+
+def _run_local_pool(units, todo: list[int], workers: int, finished: Callable) -> None:
+    from .study import run_unit
+
+    context = multiprocessing.get_context("spawn")
+    with _single_threaded_blas():  # inherited by the spawned workers before they import numpy
+        pool = ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_worker_init)
+        futures = {pool.submit(run_unit, units[i]): i for i in todo}
+    try:
+        pending = set(futures)
+        while pending:
+            complete, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for future in sorted(complete, key=lambda f: futures[f]):
+                finished(futures[future], future.result())
+    except BaseException:
+        for future in futures:
+            future.cancel()
+        for process in list(getattr(pool, "_processes", {}).values()):
+            with contextlib.suppress(Exception):
+                process.terminate()
+        pool.shutdown(wait=True, cancel_futures=True)
+        raise
+    pool.shutdown(wait=True)
+
+
+# ---------------------------------------------------------------------------
+# Dask
+# ---------------------------------------------------------------------------
+def _run_dask(client, units, todo: list[int], finished: Callable) -> None:
+    from distributed import as_completed
+
+    from .study import run_unit
+
+    futures = [client.submit(run_unit, units[i], key=f"vbi-unit-{units[i].digest}-{i}", pure=False,
+                             priority=len(todo) - rank) for rank, i in enumerate(todo)]
+    index = {future.key: i for future, i in zip(futures, todo)}
+    try:
+        for future, row in as_completed(futures, with_results=True):
+            finished(index[future.key], row)
+    except BaseException:
+        with contextlib.suppress(Exception):
+            client.cancel(futures)
+        raise

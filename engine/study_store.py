@@ -1,0 +1,87 @@
+"""Resume store: finished work units of a sweep or study, one ``.npz`` file each.
+
+A unit's file is ``<bridge>_<vehicle>_<class>_<speed>kmh_<digest>.npz`` where ``digest``
+hashes every input of the unit (bridge and vehicle parameters, class, speed, profile
+count, seed, approach, time step, integrator), so a changed setting never reuses a stale
+file. Each file also holds those settings as JSON and is checked against them on load.
+Files are written to a temporary name in the same folder and renamed when complete
+(:func:`atomic_write`), so an interrupted run never leaves a half-written unit.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import tempfile
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+SETTINGS_KEY = "__settings__"
+
+
+def atomic_write(path: str | os.PathLike, write: Callable, binary: bool = True) -> Path:
+    """Write ``path`` via ``write(handle)`` to a temporary file in the same folder, then rename it.
+
+    On any exception (also ``KeyboardInterrupt``) the temporary file is removed and ``path``
+    is left as it was.
+    """
+    path = Path(path)
+    fd, temp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb" if binary else "w", **({} if binary else {"encoding": "utf-8", "newline": ""})) as handle:
+            write(handle)
+        os.replace(temp, path)
+    except BaseException:
+        try:
+            os.unlink(temp)
+        except OSError:
+            pass
+        raise
+    return path
+
+
+def _slug(text: str) -> str:
+    return re.sub(r"[^A-Za-z0-9.+-]+", "-", text).strip("-") or "x"
+
+
+class UnitStore:
+    """A folder of finished work units (created on first save)."""
+
+    def __init__(self, folder: str | os.PathLike) -> None:
+        self.folder = Path(folder)
+
+    def path(self, unit) -> Path:
+        """The file of ``unit`` (a :class:`~engine.study.WorkUnit`)."""
+        name = f"{_slug(unit.bridge.name)}_{_slug(unit.vehicle.name)}_{unit.roughness}_" \
+               f"{unit.speed_kmh:09.4f}kmh_{unit.digest}.npz"
+        return self.folder / name
+
+    def save(self, unit, row: dict[str, np.ndarray]) -> Path:
+        """Save the results ``row`` of ``unit`` atomically."""
+        self.folder.mkdir(parents=True, exist_ok=True)
+        arrays = {name: np.asarray(value) for name, value in row.items()}
+        arrays[SETTINGS_KEY] = np.array(json.dumps(unit.settings(), sort_keys=True))
+        return atomic_write(self.path(unit), lambda handle: np.savez(handle, **arrays))
+
+    def load(self, unit) -> dict[str, np.ndarray] | None:
+        """The saved results of ``unit``, or ``None`` if absent, unreadable or saved with other settings."""
+        path = self.path(unit)
+        if not path.is_file():
+            return None
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                if str(data[SETTINGS_KEY]) != json.dumps(unit.settings(), sort_keys=True):
+                    return None
+                row = {name: data[name] for name in data.files if name != SETTINGS_KEY}
+        except (OSError, ValueError, KeyError):
+            return None
+        if any(np.shape(v) != (unit.n_profiles,) for v in row.values()):
+            return None
+        return row
+
+    def count(self) -> int:
+        """Number of unit files in the folder."""
+        return len(list(self.folder.glob("*.npz"))) if self.folder.is_dir() else 0

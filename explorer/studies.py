@@ -1,0 +1,208 @@
+"""``vbi sweep`` and ``vbi study``: speed sweeps and Monte-Carlo studies from the command line.
+
+Both check every input before anything runs or is written (one-line error, exit 2), show a
+tqdm progress bar on stderr (``--quiet`` turns it off), run work units here, in local
+processes (``--workers N``) or on a Dask cluster (``--scheduler ADDRESS``), and save every
+finished unit in ``OUT/units/`` so that Ctrl-C loses nothing and ``--resume`` continues.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+from engine.errors import InputError
+from engine.integrators import WILSON_THETA
+from engine.road import ROUGHNESS_CLASSES
+
+DEFAULT_SPEEDS = "10:120:1.08"
+DEFAULT_PROFILES = "100"
+UNITS_FOLDER = "units"
+
+
+def add_execution_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--workers", default="1", help="local worker processes (default %(default)s: this process)")
+    p.add_argument("--scheduler", help="address of a running Dask scheduler, e.g. tcp://127.0.0.1:8786")
+    p.add_argument("--scheduler-timeout", default="10", help="seconds to wait for the scheduler (default %(default)s)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--resume", action="store_true", help="skip work units already saved in OUT/units/")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def add_parsers(sub, scenario_options) -> None:
+    """Add ``sweep`` and ``study`` to the ``vbi`` subcommands."""
+    sweep = sub.add_parser("sweep", help="speed sweep of one bridge, vehicle and road class over random profiles")
+    scenario_options(sweep)
+    sweep.add_argument("--roughness", default="B", help=f"ISO 8608 class: {', '.join(ROUGHNESS_CLASSES)} (default %(default)s)")
+    sweep.add_argument("--speeds", default=DEFAULT_SPEEDS, help="START:STOP:STEP in km/h, stop included (default %(default)s)")
+    sweep.add_argument("--profiles", default=DEFAULT_PROFILES, help="random profiles per speed (default %(default)s)")
+    sweep.add_argument("--seed", default="1", help="random seed of the profiles (default %(default)s)")
+    sweep.add_argument("--approach", default="100", help="road before the bridge in m (default %(default)s)")
+    sweep.add_argument("--dt", default="0.002", help="time step in s (default %(default)s)")
+    sweep.add_argument("--integrator", default="wilson", help="wilson or newmark (default %(default)s)")
+    sweep.add_argument("--theta", default=str(WILSON_THETA), help="Wilson θ >= 1.37 (default %(default)s)")
+    sweep.add_argument("--out", help="folder for the CSV tables and the resume store (created if missing)")
+    add_execution_options(sweep)
+
+    study = sub.add_parser("study", help="a whole study: bridges x vehicles x classes x speeds x profiles")
+    which = study.add_mutually_exclusive_group()
+    which.add_argument("--paper", action="store_true", help="the published study (SPEC §6)")
+    which.add_argument("--config", help="a study TOML file (bridges, vehicles, classes, speeds, profiles, ...)")
+    study.add_argument("--out", help="folder for the report, tables, figures and resume store (required)")
+    study.add_argument("--speeds", help="override the speeds: START:STOP:STEP in km/h")
+    study.add_argument("--profiles", help="override the number of profiles per speed")
+    study.add_argument("--seed", help="override the random seed")
+    add_execution_options(study)
+
+
+def _number(field: str, text: str, kind=float):
+    from .cli import _float, _int
+
+    return _float(field, text) if kind is float else _int(field, text)
+
+
+def _out_folder(text: str | None, required: bool) -> Path | None:
+    if not text:
+        if required:
+            raise InputError("out: give the output folder with --out DIR")
+        return None
+    path = Path(text)
+    if path.exists() and not path.is_dir():
+        raise InputError(f"out: {text!r} exists and is not a folder")
+    if not path.resolve().parent.is_dir():
+        raise InputError(f"out: folder {str(path.resolve().parent)!r} does not exist")
+    return path
+
+
+def _execution(args: argparse.Namespace):
+    """(workers, client or None) — connects to the scheduler now, before anything is written."""
+    from engine.study_exec import check_workers, connect
+
+    workers = check_workers(args.workers)
+    if args.scheduler is None:
+        return workers, None
+    if workers > 1:
+        raise InputError("workers: choose either --workers or --scheduler")
+    timeout = _number("scheduler-timeout", args.scheduler_timeout)
+    if timeout <= 0:
+        raise InputError(f"scheduler-timeout: must be > 0 s, got {args.scheduler_timeout!r}")
+    return workers, connect(args.scheduler, timeout)
+
+
+def _interrupted(store_folder: Path | None, total_units: int) -> int:
+    from engine.study_store import UnitStore
+
+    if store_folder is None:
+        print("vbi: interrupted (nothing saved: give --out DIR to keep finished work units)", file=sys.stderr)
+    else:
+        saved = UnitStore(store_folder).count()
+        print(f"vbi: interrupted; {saved} of {total_units} work units saved in {store_folder} "
+              f"(run the same command with --resume to continue)", file=sys.stderr)
+    return 130
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from engine.presets import load_bridge, load_vehicle
+    from engine.study import _combine_units, execute_units, sweep_units
+
+    from . import study_report
+
+    start = time.perf_counter()
+    bridge, vehicle = load_bridge(args.bridge), load_vehicle(args.vehicle)
+    from engine.study import speed_range
+
+    speeds = speed_range(args.speeds)
+    units = sweep_units(bridge, vehicle, args.roughness, speeds, _number("profiles", args.profiles, int),
+                        _number("seed", args.seed, int), _number("approach", args.approach),
+                        _number("dt", args.dt), args.integrator, _number("theta", args.theta))
+    out = _out_folder(args.out, required=False)
+    if args.resume and out is None:
+        raise InputError("resume: needs --out DIR (finished work units are saved in DIR/units/)")
+    workers, client = _execution(args)
+    store = out / UNITS_FOLDER if out is not None else None
+    try:
+        rows = execute_units(units, workers=workers, scheduler=client, store=store, resume=args.resume,
+                             progress=not args.quiet)
+    except KeyboardInterrupt:
+        return _interrupted(store, len(units))
+    finally:
+        if client is not None:
+            client.close()
+    result = _combine_units(units, rows)
+    data = study_report.sweep_dict(result)
+    if out is not None:
+        for name, text in study_report.sweep_tables(result).items():
+            study_report.write_text(out / name, text)
+        data["out"] = str(out)
+    data["elapsed_s"] = time.perf_counter() - start
+    if out is not None:
+        study_report.write_text(out / "sweep.json", json.dumps(data, indent=1) + "\n")
+    if args.json:
+        print(json.dumps(data, indent=2))
+    else:
+        print(study_report.sweep_text(result, data["elapsed_s"]))
+        if out is not None:
+            print(f"  tables written to {out}/ (sweep.csv, critical.csv, profiles.csv, sweep.json)")
+    return 0
+
+
+def study_spec(args: argparse.Namespace):
+    """The :class:`~engine.study.StudySpec` of ``--paper`` or ``--config`` with the overrides applied."""
+    from engine.study import load_study, paper_study, speed_range
+
+    if args.config:
+        if not Path(args.config).is_file():
+            raise InputError(f"config: file {args.config!r} does not exist")
+        spec = load_study(args.config)
+    elif args.paper:
+        spec = paper_study()
+    else:
+        raise InputError("study: choose --paper or --config FILE.toml")
+    return spec.with_overrides(
+        speeds_kmh=speed_range(args.speeds) if args.speeds is not None else None,
+        n_profiles=_number("profiles", args.profiles, int) if args.profiles is not None else None,
+        seed=_number("seed", args.seed, int) if args.seed is not None else None,
+    )
+
+
+def machine_label() -> str:
+    from .bench import _cpu_name
+
+    return f"{os.cpu_count()} cores ({_cpu_name()})"
+
+
+def cmd_study(args: argparse.Namespace) -> int:
+    from engine.study import run_study
+
+    from . import study_figures, study_report
+
+    start = time.perf_counter()
+    spec = study_spec(args)
+    out = _out_folder(args.out, required=True)
+    workers, client = _execution(args)
+    store = out / UNITS_FOLDER
+    try:
+        study = run_study(spec, workers=workers, scheduler=client, store=store, resume=args.resume,
+                          progress=not args.quiet)
+        figures, note = None, study_figures.MISSING_NOTE
+        if study_figures.have_matplotlib():
+            figures = study_figures.write_figures(study, out / "figures")
+        study.elapsed_s = time.perf_counter() - start
+        workers_note = f"{client.scheduler.address} (Dask)" if client is not None else \
+            f"{workers} worker process(es)" if workers > 1 else "1 process"
+        study_report.write_study(study, out, figures, note, machine=f"{machine_label()}, {workers_note}")
+    except KeyboardInterrupt:
+        return _interrupted(store, len(spec.units()))
+    finally:
+        if client is not None:
+            client.close()
+    if args.json:
+        print(json.dumps(study_report.study_dict(study) | {"out": str(out)}, indent=2))
+    else:
+        print(study_report.study_text(study))
+        print(f"report written to {out / 'report.md'}" + ("" if figures else " (no figures: matplotlib missing)"))
+    return 0
