@@ -70,3 +70,58 @@ def format_text(results: dict) -> str:
         f"  100 profiles (factors only):  median {hundred['median_s'] * 1e3:7.1f} ms  (min {hundred['min_s'] * 1e3:.1f} ms, "
         f"target <= {hundred['target_s'] * 1e3:.0f} ms, {hundred['simulations_per_s']:.0f} crossings/s)",
     ])
+
+
+def run_study_benchmark(workers: str = "1", profiles: str | None = None, speeds: str | None = None) -> dict:
+    """Wall time of the whole paper study (``vbi study --paper``: units, report, CSV, JSON, figures).
+
+    Runs in a temporary folder that is deleted afterwards; ``profiles``/``speeds`` reduce the
+    study (for quick checks). Returns a JSON-ready dict.
+    """
+    import shutil
+    import tempfile
+    from pathlib import Path
+
+    from engine.study import paper_study, run_study, speed_range
+    from engine.study_exec import check_workers
+
+    from . import study_figures, study_report
+    from .cli import _int
+
+    n_workers = check_workers(workers)
+    spec = paper_study()
+    spec = spec.with_overrides(n_profiles=_int("profiles", profiles) if profiles is not None else None,
+                               speeds_kmh=speed_range(speeds) if speeds is not None else None)
+    folder = tempfile.mkdtemp(prefix="vbi-bench-study-")
+    try:
+        start = time.perf_counter()
+        study = run_study(spec, workers=n_workers, store=Path(folder) / "units", progress=False)
+        compute_s = time.perf_counter() - start
+        figures = study_figures.write_figures(study, Path(folder) / "figures") if study_figures.have_matplotlib() else None
+        study.elapsed_s = time.perf_counter() - start
+        study_report.write_study(study, Path(folder), figures, study_figures.MISSING_NOTE)
+        total_s = time.perf_counter() - start
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+    return {
+        "machine": {"cores": os.cpu_count(), "cpu": _cpu_name(), "python": platform.python_version()},
+        "study": {"bridges": [b.name for b in spec.bridges], "vehicles": [v.name for v in spec.vehicles],
+                  "classes": list(spec.classes), "n_speeds": len(spec.speeds_kmh), "n_profiles": spec.n_profiles,
+                  "n_simulations": spec.n_simulations, "workers": n_workers, "figures": figures is not None},
+        "compute_s": compute_s,
+        "total_s": total_s,
+        "target_s": 30.0,
+        "simulations_per_s": spec.n_simulations / compute_s,
+    }
+
+
+def format_study_text(results: dict) -> str:
+    m, s = results["machine"], results["study"]
+    return "\n".join([
+        f"machine: {m['cores']} cores, {m['cpu']}, Python {m['python']}",
+        f"study: {len(s['bridges'])} bridges x {len(s['vehicles'])} vehicles x {len(s['classes'])} classes x "
+        f"{s['n_speeds']} speeds x {s['n_profiles']} profiles = {s['n_simulations']} simulations, "
+        f"{s['workers']} worker(s)",
+        f"  simulations:                  {results['compute_s']:8.1f} s  ({results['simulations_per_s']:.0f} simulations/s)",
+        f"  whole study (report, figures): {results['total_s']:7.1f} s  (target <= {results['target_s']:.0f} s)",
+    ])

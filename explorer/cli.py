@@ -92,6 +92,10 @@ def build_parser() -> argparse.ArgumentParser:
     bench = sub.add_parser("bench", help="measure the engine's speed")
     bench.add_argument("--json", action="store_true", help="print one JSON object")
     bench.add_argument("--repeat", default="7", help="repetitions per case, median reported (default %(default)s)")
+    bench.add_argument("--study", action="store_true", help="time the whole paper study instead (vbi study --paper)")
+    bench.add_argument("--workers", default="1", help="with --study: local worker processes (default %(default)s)")
+    bench.add_argument("--profiles", help="with --study: profiles per speed (default: the paper's 100)")
+    bench.add_argument("--speeds", help="with --study: START:STOP:STEP km/h (default: the paper's 10:120:1.08)")
     return parser
 
 
@@ -176,6 +180,10 @@ def cmd_run(args: argparse.Namespace) -> int:
 def cmd_bench(args: argparse.Namespace) -> int:
     from . import bench
 
+    if args.study:
+        results = bench.run_study_benchmark(args.workers, args.profiles, args.speeds)
+        print(json.dumps(results, indent=2) if args.json else bench.format_study_text(results))
+        return 0
     repeat = _int("repeat", args.repeat)
     if repeat < 1:
         raise InputError(f"repeat: must be >= 1, got {args.repeat!r}")

@@ -12,6 +12,12 @@ from pathlib import Path
 from engine.study import StudyResult
 from engine.study_store import atomic_write
 
+
+
+def _margins(fig) -> dict:
+    height = fig.get_figheight()  # inches: fixed room for the title and the x label (no tight_layout pass)
+    return {"left": 0.12, "right": 0.97, "top": 1 - 0.4 / height, "bottom": 0.55 / height, "hspace": 0.08}
+
 MISSING_NOTE = ("Figures were not drawn: matplotlib is not installed. Install the `plots` extra "
                 "(`pip install 'vbi-explorer[plots]'`, or `pip install -e '.[plots]'` in a clone) and run the "
                 "same command again with `--resume`: the saved work units are reused, only the report and "
@@ -41,6 +47,8 @@ def write_figures(study: StudyResult, folder: Path) -> list[str]:
     written: list[str] = []
     spec = study.spec
     styles = {c: s for c, s in zip(spec.classes, ["-", "--", ":", "-.", (0, (5, 1)), (0, (1, 3))])}
+    cycle = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    colours = {v.name: cycle[i % len(cycle)] for i, v in enumerate(spec.vehicles)}  # colour: vehicle, line: class
     for bridge in spec.bridges:
         sweeps = {(v, c): r for (b, v, c), r in study.sweeps.items() if b == bridge.name}
         names = next(iter(sweeps.values())).factor_names
@@ -48,8 +56,8 @@ def write_figures(study: StudyResult, folder: Path) -> list[str]:
             fig, (ax_mean, ax_std) = plt.subplots(2, 1, figsize=(7.5, 6.0), sharex=True)
             for (v, c), r in sweeps.items():
                 label = f"{v}, class {c}"
-                ax_mean.plot(r.speeds_kmh, r.mean(name), linestyle=styles[c], label=label)
-                ax_std.plot(r.speeds_kmh, r.std(name), linestyle=styles[c], label=label)
+                ax_mean.plot(r.speeds_kmh, r.mean(name), linestyle=styles[c], color=colours[v], label=label)
+                ax_std.plot(r.speeds_kmh, r.std(name), linestyle=styles[c], color=colours[v], label=label)
             ax_mean.set_ylabel(f"{name}: mean")
             ax_std.set_ylabel(f"{name}: std (n−1)")
             ax_std.set_xlabel("speed [km/h]")
@@ -57,27 +65,29 @@ def write_figures(study: StudyResult, folder: Path) -> list[str]:
             ax_mean.grid(alpha=0.3)
             ax_std.grid(alpha=0.3)
             ax_mean.legend(fontsize=8)
-            fig.tight_layout()
+            fig.subplots_adjust(**_margins(fig))
             path = folder / f"{bridge.name}_{name}.png"
             _save(fig, path)
             plt.close(fig)
             written.append(f"{folder.name}/{path.name}")
-        fig, (ax_sag, ax_hog) = plt.subplots(2, 1, figsize=(7.5, 6.0), sharex=True)
         supports = [sum(bridge.spans[:i]) for i in range(1, len(bridge.spans))]
+        kinds = ["sagging", "hogging"] if supports else ["sagging"]  # no hogging region on a single span
+        fig, axes = plt.subplots(len(kinds), 1, figsize=(7.5, 3.0 * len(kinds) + 0.6), sharex=True, squeeze=False)
+        axes = axes[:, 0]
         for (v, c), r in sweeps.items():
-            label = f"{v}, class {c}"
-            ax_sag.plot(r.speeds_kmh, r.mean("max_sagging_x"), linestyle=styles[c], label=label)
-            ax_hog.plot(r.speeds_kmh, r.mean("max_hogging_x"), linestyle=styles[c], label=label)
-        for ax, kind in ((ax_sag, "sagging"), (ax_hog, "hogging")):
+            for ax, kind in zip(axes, kinds):
+                ax.plot(r.speeds_kmh, r.mean(f"max_{kind}_x"), linestyle=styles[c], color=colours[v],
+                        label=f"{v}, class {c}")
+        for ax, kind in zip(axes, kinds):
             for x in supports:
                 ax.axhline(x, color="grey", linewidth=0.8)
             ax.set_ylim(0.0, sum(bridge.spans))
             ax.set_ylabel(f"x of max total {kind} [m]")
             ax.grid(alpha=0.3)
-        ax_sag.set_title(f"{bridge.name}: location of the maximum total moment (mean over profiles)")
-        ax_hog.set_xlabel("speed [km/h]")
-        ax_sag.legend(fontsize=8)
-        fig.tight_layout()
+        axes[0].set_title(f"{bridge.name}: x of the maximum total moment (mean over profiles)")
+        axes[-1].set_xlabel("speed [km/h]")
+        axes[0].legend(fontsize=8)
+        fig.subplots_adjust(**_margins(fig))
         path = folder / f"{bridge.name}_max_moment_x.png"
         _save(fig, path)
         plt.close(fig)

@@ -179,7 +179,8 @@ def location_table(study: StudyResult) -> list[str]:
              "| mean x of max hogging [m] (min – max over speeds) |", "|---|---|---|---:|---:|"]
     for (b, v, c), r in study.sweeps.items():
         sag, hog = r.mean("max_sagging_x"), r.mean("max_hogging_x")
-        lines.append(f"| {b} | {v} | {c} | {sag.min():.2f} – {sag.max():.2f} | {hog.min():.2f} – {hog.max():.2f} |")
+        hogging = f"{hog.min():.2f} – {hog.max():.2f}" if len(r.bridge.spans) > 1 else "— (simply supported)"
+        lines.append(f"| {b} | {v} | {c} | {sag.min():.2f} – {sag.max():.2f} | {hogging} |")
     return lines
 
 
@@ -188,7 +189,7 @@ def study_markdown(study: StudyResult, figures: list[str] | None, figures_note: 
     """The Markdown report of a study (``figures``: relative PNG paths, or ``None`` if not drawn)."""
     spec = study.spec
     speeds = spec.speeds_kmh
-    scheme = f"Wilson-θ (θ = {spec.theta:g})" if spec.integrator == "wilson" else "Newmark average acceleration"
+    scheme = f"Wilson-θ (θ = {spec.theta!r})" if spec.integrator == "wilson" else "Newmark average acceleration"
     lines = [
         f"# VBI study `{spec.name}`",
         "",
