@@ -226,7 +226,7 @@ def _run_dask(client, units, todo: list[int], finished: Callable) -> None:
                              priority=len(todo) - rank) for rank, i in enumerate(todo)]
     index = {future.key: i for future, i in zip(futures, todo)}
     try:
-        for future, row in as_completed(futures, with_results=True):
+        for future, row in as_completed(futures, with_results=True, loop=client.loop):
             finished(index[future.key], row)
     except BaseException:
         with contextlib.suppress(Exception):
