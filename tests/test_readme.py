@@ -11,9 +11,11 @@ README = Path(__file__).resolve().parent.parent / "README.md"
 def test_python_example_runs(capsys):
     blocks = re.findall(r"```python\n(.*?)```", README.read_text(), re.S)
     assert blocks, "README has no Python example"
-    for code in blocks:
+    outputs = []
+    for code in blocks:  # every block runs; the first is the engine example (the Studies one: test_study_readme.py)
         exec(compile(code, "README.md", "exec"), {})
-    mean, std = (float(v) for v in capsys.readouterr().out.split())
+        outputs.append(capsys.readouterr().out)
+    mean, std = (float(v) for v in outputs[0].split())
     assert 0.8 < mean < 1.5 and 0 <= std < 0.5
 
 

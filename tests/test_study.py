@@ -128,7 +128,7 @@ def test_resume_store_round_trip_is_bit_identical_and_keyed_by_every_setting(tmp
 
 
 def test_study_groups_units_into_sweeps_and_exports_dataframes():
-    pd = pytest.importorskip("pandas")
+    import pandas as pd
     spec = StudySpec(bridges=("simply-supported-15",), vehicles=("2-axle", "moving-force"), classes=("A", "B"),
                      speeds_kmh=(60.0, 90.0), n_profiles=2, approach=3.0)
     study = run_study(spec)
