@@ -17,6 +17,7 @@ from __future__ import annotations
 import contextlib
 import multiprocessing
 import os
+import re
 import signal
 import sys
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -29,6 +30,7 @@ from .study_store import UnitStore
 
 BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 DEFAULT_SCHEDULER_TIMEOUT = 10.0  # s, to connect to a Dask scheduler
+SCHEDULER_ADDRESS = re.compile(r"^(?:(?:tcp|tls|ws|wss|ucx)://)?(?:\[[0-9A-Fa-f:]+\]|[^\s/:\[\]]+):\d{1,5}$")
 
 
 def check_workers(workers) -> int:
@@ -48,7 +50,7 @@ def connect(address: str, timeout: float = DEFAULT_SCHEDULER_TIMEOUT):
 
     ``timeout`` (s) bounds the wait for an unreachable scheduler.
     """
-    if not isinstance(address, str) or not address.strip():
+    if not isinstance(address, str) or not SCHEDULER_ADDRESS.match(address):
         raise InputError(f"scheduler: expected an address such as tcp://127.0.0.1:8786, got {address!r}")
     try:
         import logging

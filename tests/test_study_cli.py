@@ -240,6 +240,7 @@ def test_study_overrides_reduce_the_paper_study(capsys, tmp_path):
     (["sweep", "--workers", "0"], "workers: must be an integer >= 1"),
     (["sweep", "--resume"], "resume: needs --out DIR"),
     (["sweep", "--scheduler", "tcp://127.0.0.1:9", "--scheduler-timeout", "0.5"], "scheduler: cannot reach"),
+    (["sweep", "--scheduler", "no-port"], "scheduler: expected an address such as tcp://127.0.0.1:8786"),
     (["study", "--paper", "--profiles", "0"], "profiles: must be an integer >= 1"),
     (["study", "--paper", "--speeds", "1:2:3:4"], "speeds: expected START:STOP:STEP"),
     (["study", "--paper", "--scheduler", "tcp://127.0.0.1:9", "--scheduler-timeout", "0.5"], "scheduler: cannot reach"),
