@@ -120,7 +120,7 @@ name = "interrupt-me"
 bridges = ["simply-supported-15"]
 vehicles = ["2-axle"]
 classes = ["A"]
-speeds = "15:39:3"
+speeds = "10:58:3"
 profiles = 2
 approach = 2.0
 """
@@ -160,7 +160,7 @@ def test_sigint_leaves_no_partial_file_and_resume_gives_the_uninterrupted_number
     assert process.returncode == 130, stderr
     assert "interrupted" in stderr and "--resume" in stderr and "Traceback" not in stderr
     saved = sorted((out / "units").glob("*.npz"))
-    assert 1 <= len(saved) < 9  # 9 speeds: stopped part-way
+    assert 1 <= len(saved) < 17  # 17 speeds: stopped part-way
     assert sorted(p.name for p in out.iterdir()) == ["units"]  # no report, no table, no temporary file
     assert not [p for p in (out / "units").iterdir() if not p.name.endswith(".npz")]
     for path in saved:
