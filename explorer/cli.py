@@ -1,4 +1,4 @@
-"""The ``vbi`` command line: ``vbi info``, ``vbi run``, ``vbi bench``.
+"""The ``vbi`` command line: ``vbi info``, ``vbi run``, ``vbi sweep``, ``vbi study``, ``vbi bench``.
 
 Bad input prints one line ``vbi: error: <field>: <problem>`` and exits with
 status 2 before anything is written.
@@ -86,9 +86,17 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--out", help="write the time histories to FILE.csv or FILE.npz")
     run.add_argument("--rrd", help="write a rerun recording (histories, 3D beam, factors) to FILE.rrd")
 
+    from . import studies
+
+    studies.add_parsers(sub, scenario_options)
+
     bench = sub.add_parser("bench", help="measure the engine's speed")
     bench.add_argument("--json", action="store_true", help="print one JSON object")
     bench.add_argument("--repeat", default="7", help="repetitions per case, median reported (default %(default)s)")
+    bench.add_argument("--study", action="store_true", help="time the whole paper study instead (vbi study --paper)")
+    bench.add_argument("--workers", default="1", help="with --study: local worker processes (default %(default)s)")
+    bench.add_argument("--profiles", help="with --study: profiles per speed (default: the paper's 100)")
+    bench.add_argument("--speeds", help="with --study: START:STOP:STEP km/h (default: the paper's 10:120:1.08)")
     return parser
 
 
@@ -187,6 +195,10 @@ def cmd_run(args: argparse.Namespace) -> int:
 def cmd_bench(args: argparse.Namespace) -> int:
     from . import bench
 
+    if args.study:
+        results = bench.run_study_benchmark(args.workers, args.profiles, args.speeds)
+        print(json.dumps(results, indent=2) if args.json else bench.format_study_text(results))
+        return 0
     repeat = _int("repeat", args.repeat)
     if repeat < 1:
         raise InputError(f"repeat: must be >= 1, got {args.repeat!r}")
@@ -195,7 +207,19 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
-COMMANDS = {"info": cmd_info, "run": cmd_run, "bench": cmd_bench}
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from . import studies
+
+    return studies.cmd_sweep(args)
+
+
+def cmd_study(args: argparse.Namespace) -> int:
+    from . import studies
+
+    return studies.cmd_study(args)
+
+
+COMMANDS = {"info": cmd_info, "run": cmd_run, "sweep": cmd_sweep, "study": cmd_study, "bench": cmd_bench}
 
 
 def main(argv: list[str] | None = None) -> int:
