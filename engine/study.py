@@ -37,7 +37,8 @@ import numpy as np
 from .bridge import Bridge
 from .errors import InputError, check_finite_result
 from .integrators import WILSON_THETA
-from .scenario import KMH, RoadSpec, Scenario, run_scenario
+from .batch import speed_factors
+from .scenario import KMH, RoadSpec, Scenario
 from .vehicle import Vehicle
 
 STD_DDOF = 1  # standard deviations over profiles are sample standard deviations (n - 1)
@@ -343,15 +344,15 @@ def sweep_speed(bridge: Bridge, vehicle: Vehicle, roughness: str, speed_kmh: flo
     """One work unit: all ``n_profiles`` profiles at one speed (km/h).
 
     Returns factor name → (n_profiles,) plus ``"max_sagging_x"`` and ``"max_hogging_x"`` (m).
+    Computed by the study path (:func:`engine.batch.speed_factors`): the same numbers as
+    :func:`engine.scenario.run_scenario` to round-off, with the model, static envelope and
+    profiles reused across the units a process runs.
     """
     scenario = Scenario(bridge=bridge, vehicle=vehicle, speed=speed_kmh * KMH,
                         road=RoadSpec(roughness=roughness, seed=seed), approach=approach,
-                        integrator=integrator, dt=dt, theta=theta)
-    run = run_scenario(scenario, n_profiles=n_profiles, histories=False)
-    row = dict(run.factors.values)
-    row["max_sagging_x"] = run.factors.max_total_sagging_x
-    row["max_hogging_x"] = run.factors.max_total_hogging_x
-    return row
+                        integrator=integrator, dt=dt, theta=theta)           # validates every setting
+    return speed_factors(bridge, vehicle, scenario.road.roughness, scenario.speed, n_profiles, seed,
+                         approach, dt, integrator, theta)
 
 
 def combine(bridge: Bridge, vehicle: Vehicle, roughness: str, seed: int, n_profiles: int, speeds_kmh,
