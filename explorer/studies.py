@@ -31,6 +31,10 @@ def add_execution_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--resume", action="store_true", help="skip work units already saved in OUT/units/")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--rrd", help="also save mean ± std of every factor versus speed as a rerun recording FILE.rrd")
+    p.add_argument("--record-critical", metavar="DIR",
+                   help="for every factor, re-run the worst profile at its critical speed and save its "
+                        "rerun recording in DIR (created if missing)")
 
 
 def add_parsers(sub, scenario_options) -> None:
@@ -93,6 +97,42 @@ def _execution(args: argparse.Namespace):
     return workers, connect(args.scheduler, timeout)
 
 
+def _recording_targets(args: argparse.Namespace) -> tuple[Path | None, Path | None]:
+    """``(--rrd file, --record-critical folder)``, checked before anything runs."""
+    from .recording import check_rrd_path
+
+    rrd = check_rrd_path(args.rrd, "rrd") if args.rrd else None
+    folder = None
+    if args.record_critical:
+        folder = Path(args.record_critical)
+        if folder.exists() and not folder.is_dir():
+            raise InputError(f"record-critical: {args.record_critical!r} exists and is not a folder")
+        if not folder.resolve().parent.is_dir():
+            raise InputError(f"record-critical: folder {str(folder.resolve().parent)!r} does not exist")
+    return rrd, folder
+
+
+def _write_recordings(sweeps: list, rrd: Path | None, folder: Path | None, data: dict) -> None:
+    """Save the sweep recording and the critical-velocity recordings; list them in ``data``."""
+    from .recording import record_critical, save_sweep_recording
+
+    if rrd is not None:
+        data["rrd"] = str(save_sweep_recording(sweeps, rrd))
+    if folder is not None:
+        folder.mkdir(exist_ok=True)
+        data["critical_recordings"] = [str(path) for sweep in sweeps for path in record_critical(sweep, folder)]
+
+
+def _recordings_text(data: dict) -> str:
+    lines = []
+    if "rrd" in data:
+        lines.append(f"  rerun recording of the factor curves written to {data['rrd']}")
+    if "critical_recordings" in data:
+        lines.append(f"  {len(data['critical_recordings'])} critical-velocity recordings written:")
+        lines += [f"    {path}" for path in data["critical_recordings"]]
+    return "\n".join(lines)
+
+
 def _interrupted(store_folder: Path | None, total_units: int) -> int:
     from engine.study_store import UnitStore
 
@@ -122,6 +162,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     out = _out_folder(args.out, required=False)
     if args.resume and out is None:
         raise InputError("resume: needs --out DIR (finished work units are saved in DIR/units/)")
+    rrd, critical_folder = _recording_targets(args)
     workers, client = _execution(args)
     store = out / UNITS_FOLDER if out is not None else None
     try:
@@ -141,12 +182,15 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     data["elapsed_s"] = time.perf_counter() - start
     if out is not None:
         study_report.write_text(out / "sweep.json", json.dumps(data, indent=1) + "\n")
+    _write_recordings([result], rrd, critical_folder, data)
     if args.json:
         print(json.dumps(data, indent=2))
     else:
         print(study_report.sweep_text(result, data["elapsed_s"]))
         if out is not None:
             print(f"  tables written to {out}/ (sweep.csv, critical.csv, profiles.csv, sweep.json)")
+        if rrd is not None or critical_folder is not None:
+            print(_recordings_text(data))
     return 0
 
 
@@ -183,6 +227,7 @@ def cmd_study(args: argparse.Namespace) -> int:
     start = time.perf_counter()
     spec = study_spec(args)
     out = _out_folder(args.out, required=True)
+    rrd, critical_folder = _recording_targets(args)
     workers, client = _execution(args)
     store = out / UNITS_FOLDER
     try:
@@ -200,9 +245,13 @@ def cmd_study(args: argparse.Namespace) -> int:
     finally:
         if client is not None:
             client.close()
+    recordings: dict = {}
+    _write_recordings(list(study.sweeps.values()), rrd, critical_folder, recordings)
     if args.json:
-        print(json.dumps(study_report.study_dict(study) | {"out": str(out)}, indent=2))
+        print(json.dumps(study_report.study_dict(study) | {"out": str(out)} | recordings, indent=2))
     else:
         print(study_report.study_text(study))
         print(f"report written to {out / 'report.md'}" + ("" if figures else " (no figures: matplotlib missing)"))
+        if recordings:
+            print(_recordings_text(recordings))
     return 0

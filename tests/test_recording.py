@@ -418,6 +418,64 @@ def test_vbi_run_rrd_bad_path(capsys, tmp_path, name, message):
     assert list(tmp_path.iterdir()) == []
 
 
+def test_vbi_sweep_rrd_and_record_critical(capsys, tmp_path):
+    import json
+
+    path, folder = tmp_path / "sweep.rrd", tmp_path / "critical"
+    status = main(["sweep", "--speeds", "55:85:15", "--profiles", "3", "--approach", "5", "--roughness", "C",
+                   "--quiet", "--json", "--rrd", str(path), "--record-critical", str(folder)])
+    out, err = capsys.readouterr()
+    assert status == 0, err
+    data = json.loads(out)
+    assert data["rrd"] == str(path)
+    rec = Recording(path)
+    key = "continuous-2x15_2-axle_C"
+    for name, stats in data["factors"].items():
+        _, values = rec.scalars(f"/daf/{name}/{key}/mean", "speed")
+        np.testing.assert_allclose(values, stats["mean"], rtol=1e-12)
+    # one recording per factor, each at the critical speed the sweep reported
+    assert len(data["critical_recordings"]) == len(data["factors"])
+    for name, file in zip(data["factors"], data["critical_recordings"]):
+        speed = data["critical"][name]["speed_kmh"]
+        assert Path(file).name == f"{key}_{name}_{speed:g}kmh.rrd"
+        (text,) = Recording(Path(file)).column("/summary", "TextDocument:text")
+        assert f"at {speed:.2f} km/h" in text[0]
+    assert sorted(p.name for p in folder.iterdir()) == sorted(Path(f).name for f in data["critical_recordings"])
+
+
+def test_vbi_study_rrd(capsys, tmp_path):
+    import json
+
+    config = tmp_path / "study.toml"
+    config.write_text('bridges = ["simply-supported-15"]\nvehicles = ["2-axle", "moving-force"]\n'
+                      'classes = ["A"]\nspeeds = "60:80:20"\nprofiles = 2\napproach = 5.0\n')
+    path = tmp_path / "study.rrd"
+    status = main(["study", "--config", str(config), "--out", str(tmp_path / "out"), "--quiet", "--json",
+                   "--rrd", str(path)])
+    out, err = capsys.readouterr()
+    assert status == 0, err
+    assert json.loads(out)["rrd"] == str(path)
+    rec = Recording(path)
+    assert {"/daf/DAF/simply-supported-15_2-axle_A/mean", "/daf/DAF/simply-supported-15_moving-force_A/mean"} \
+        <= rec.entities
+
+
+@pytest.mark.parametrize("option, value, message", [
+    ("--rrd", "sweep.txt", "rrd: 'PATH' must end in .rrd"),
+    ("--rrd", "missing/sweep.rrd", "rrd: folder 'PARENT' does not exist"),
+    ("--record-critical", "missing/critical", "record-critical: folder 'PARENT' does not exist"),
+])
+def test_vbi_sweep_bad_recording_paths(capsys, tmp_path, option, value, message):
+    target = tmp_path / value
+    status = main(["sweep", "--speeds", "60", "--profiles", "2", "--approach", "5", "--quiet",
+                   "--out", str(tmp_path / "out"), option, str(target)])
+    out, err = capsys.readouterr()
+    expected = message.replace("PATH", str(target)).replace("PARENT", str(target.parent.resolve()
+                                                                           if option != "--rrd" else target.parent))
+    assert status == 2 and err == f"vbi: error: {expected}\n" and out == ""
+    assert list(tmp_path.iterdir()) == []      # nothing computed, nothing written
+
+
 # ---------------------------------------------------------------------------
 # the README's example
 # ---------------------------------------------------------------------------
