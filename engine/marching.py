@@ -206,11 +206,9 @@ def march(model: BridgeModel, vehicle: Vehicle, X: np.ndarray, g, f_axle: np.nda
     # Vehicle slots are laid end to end, [s_v (3nv) | ψᵀx_f, ψᵀz_b (2k) | f_θ (k) | λ (k)], so one
     # product maps slot j's first 3nv+3k rows to the contiguous [λ_j ; s_v(j+1)].
     phi = model.modes
-    free_coef = np.zeros((4, nb, 1))                 # x_f = load + D⁻¹(m·s + c_modal (c·s)), per mode
-    free_coef[0] = 1.0
-    free_coef[1:, :, 0] = free_from_state
+    free_coef = np.ones((4, nb))                     # x_f = load + D⁻¹(m·s + c_modal (c·s)), per mode
+    free_coef[1:] = free_from_state
     z_row = np.concatenate([[0.0], I.c_coef])[None, :]   # z_b = c·s, the same for every mode
-    products = np.empty((4, nb, n_p))
     state_b = np.zeros((3, nb, n_p))
     work = np.empty((2, nb, n_p))
     n_in = 3 * nv + 3 * k
@@ -244,7 +242,7 @@ def march(model: BridgeModel, vehicle: Vehicle, X: np.ndarray, g, f_axle: np.nda
             slots[0, :3 * nv] = state_v
             slots[:n, 3 * nv + 2 * k:n_in] = w0 * f_block[:-1, dyn] + w1 * f_block[1:, dyn]
             for j in range(n):
-                np.add.reduce(np.multiply(free_coef, hb[j], out=products), axis=0, out=work[0])
+                np.einsum("cm,cmp->mp", free_coef, hb[j], out=work[0])       # x_f (one fused pass)
                 np.matmul(z_row, hb_flat[j], out=work_z)
                 np.matmul(psi_next[j], work, out=slots[j, 3 * nv:3 * nv + 2 * k].reshape(2, k, n_p))
                 start = (j * rows + n_in) * n_p
@@ -257,7 +255,7 @@ def march(model: BridgeModel, vehicle: Vehicle, X: np.ndarray, g, f_axle: np.nda
             sv = slots[1:, :3 * nv].reshape(n, 3, nv, n_p)
         else:
             for j in range(n):
-                np.add.reduce(np.multiply(free_coef, hb[j], out=products), axis=0, out=hb[j, 0])
+                np.einsum("cm,cmp->mp", free_coef, hb[j], out=hb[j, 0])
                 np.matmul(L, hb_flat[j], out=hb_flat[j + 1, 1:])
             sv = np.zeros((n, 3, 0, n_p))
         state_b = hb[n, 1:].copy()
