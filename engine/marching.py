@@ -41,6 +41,9 @@ from .vehicle import Vehicle
 class Block:
     """States at the consecutive time indices ``start .. start + n - 1``.
 
+    The bridge arrays are views of a buffer that :func:`march` reuses: they are valid until
+    the next block is requested (copy them to keep them).
+
     ``eta``/``eta_dot`` (n, n_modes, n_p) are modal displacements/velocities of the
     bridge (``None`` while the bridge is at rest), ``psi`` (n, n_axles, n_modes) the modal
     shapes under the axles, ``y_v``/``v_v`` (n, n_v, n_p) the vehicle DOFs and their rates.
@@ -59,7 +62,7 @@ class Block:
 
 
 BLOCK_STEPS = 32  # most steps per block on the deck
-BLOCK_BYTES = 3 * 2**20  # bridge states per block kept near this size (fits the cache; measured fastest)
+BLOCK_BYTES = 8 * 2**20  # bridge states per block kept near this size (measured fastest; 16-32 steps for 1-100 profiles)
 APPROACH_VALUES = 32768  # vehicle state values per block yielded on the approach (small working set)
 
 
@@ -216,6 +219,7 @@ def march(model: BridgeModel, vehicle: Vehicle, X: np.ndarray, g, f_axle: np.nda
     lift_v = np.zeros((3 * nv, n_in))                # s_v(j+1) = L1 s_v + L0 x_v
     lift_v[:, :3 * nv] = np.kron(I.L1, np.eye(nv))
     index_all, value_all = model.load_vectors(X[first:])                # (n_t-first, a, 4)
+    bridge_buffer = np.empty((block + 1, 4, nb, n_p))     # reused by every block (no fresh pages)
     for t0 in range(first, n_t - 1, block):
         t1 = min(n_t - 1, t0 + block)
         n = t1 - t0
@@ -223,9 +227,11 @@ def march(model: BridgeModel, vehicle: Vehicle, X: np.ndarray, g, f_axle: np.nda
         corners = np.take(phi, index.reshape(-1), axis=0).reshape(n + 1, n_axles, 4, nb)
         psi = (value[:, :, None, :] @ corners)[:, :, 0]                  # (n+1, a, nb)
         g_block, f_block = loads(t0, t1 + 1)
-        modal_load = psi.transpose(0, 2, 1) @ g_block                    # (n+1, nb, n_p)
-        hb = np.empty((n + 1, 4, nb, n_p))
-        hb[:n, 0] = inv_D[:, None] * (w0 * modal_load[:-1] + w1 * modal_load[1:])
+        hb = bridge_buffer[:n + 1]
+        # free deck load at the θ-point, D⁻¹ (w0 ψ_jᵀ g_j + w1 ψ_{j+1}ᵀ g_{j+1}): one product per step
+        psi_pair = np.concatenate([psi[:-1], psi[1:]], axis=1).transpose(0, 2, 1) * inv_D[:, None]
+        g_pair = np.concatenate([w0 * g_block[:-1], w1 * g_block[1:]], axis=1)
+        np.matmul(psi_pair, g_pair, out=hb[:n, 0])
         hb[0, 1:] = state_b
         hb_flat = hb.reshape(n + 1, 4, nb * n_p)
         work_z = work[1].reshape(1, nb * n_p)
