@@ -1,0 +1,62 @@
+"""``vbi explore``: the viser server of the explorer, one :class:`ClientSession` per browser tab."""
+
+from __future__ import annotations
+
+import threading
+import time
+from pathlib import Path
+
+import viser
+
+from .client_session import ClientSession
+
+
+class ExplorerApp:
+    """A viser server whose every client gets its own session (controls, scenario, scene)."""
+
+    def __init__(self, host: str = "127.0.0.1", port: int = 8080, output_dir: Path | None = None) -> None:
+        self.output_dir = Path(output_dir) if output_dir is not None else None
+        self.server = viser.ViserServer(host=host, port=port, label="vbi-explorer", verbose=False)
+        self.server.scene.set_up_direction("+z")
+        self.server.gui.configure_theme(control_width="large", dark_mode=False)
+        self.sessions: dict[int, ClientSession] = {}
+        self._lock = threading.Lock()
+        self.server.on_client_connect(self._connect)
+        self.server.on_client_disconnect(self._disconnect)
+
+    @property
+    def url(self) -> str:
+        host = self.server.get_host()
+        return f"http://{'127.0.0.1' if host in ('0.0.0.0', '') else host}:{self.server.get_port()}"
+
+    def _connect(self, client: viser.ClientHandle) -> None:
+        session = ClientSession(client, self.output_dir)
+        with self._lock:
+            self.sessions[client.client_id] = session
+
+    def _disconnect(self, client: viser.ClientHandle) -> None:
+        with self._lock:
+            session = self.sessions.pop(client.client_id, None)
+        if session is not None:
+            session.close()
+
+    def stop(self) -> None:
+        with self._lock:
+            sessions, self.sessions = list(self.sessions.values()), {}
+        for session in sessions:
+            session.close()
+        self.server.stop()
+
+
+def serve(host: str = "127.0.0.1", port: int = 8080, output_dir: Path | None = None) -> int:
+    """Run the explorer until Ctrl-C; prints the URL. Returns the exit status."""
+    app = ExplorerApp(host, port, output_dir)
+    print(f"vbi explore: open {app.url} in a browser (Ctrl-C to stop)", flush=True)
+    try:
+        while True:
+            time.sleep(1.0)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        app.stop()
+    return 0

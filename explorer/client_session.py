@@ -1,0 +1,330 @@
+"""Everything one browser tab owns: its settings, simulator, playback, scene, panel and sweep.
+
+Threads: GUI callbacks (viser's pool) only validate and queue work; the simulator and the
+sweep run on their own worker threads; one streaming thread per session is the only writer
+of the scene, paced at :data:`FRAME_RATE` frames per second.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import numpy as np
+
+from engine.errors import InputError
+from engine.presets import load_bridge
+from engine.scenario import ScenarioRun, run_scenario
+from engine.study import Critical, SweepResult, combine, speed_range, sweep_speed
+
+from . import scene as geo
+from . import session as ss
+from .panels import DECK_EXAGGERATION, ROAD_EXAGGERATION, Panels, factors_markdown, plot_indices
+from .scene_view import SceneView
+
+FRAME_RATE = 40.0        # frames per second streamed to the browser
+SLOW_RATE = 8.0          # per second: plot markers, time slider, clock text
+MAX_SWEEP_SPEEDS = 60
+
+
+def _run_key(run: ScenarioRun) -> tuple:
+    return (run.model.bridge.spans, run.scenario.vehicle.name, len(geo.display_grid(float(run.road.x[0]), 0.0)),
+            len(geo.display_grid(run.model.length, float(run.road.x[-1]))))
+
+
+class ClientSession:
+    """The session of one connected client (``client`` is a ``viser.ClientHandle``)."""
+
+    def __init__(self, client, output_dir=None, settings: ss.Settings | None = None) -> None:
+        self.client = client
+        self.output_dir = output_dir
+        self.settings = settings or ss.Settings()
+        self.lock = threading.RLock()
+        self.panels = Panels(client.gui, self.settings)
+        self.view = SceneView(client.scene)
+        self.playback = ss.Playback()
+        self.frames = ss.FrameCounter()
+        self.simulator = ss.Simulator(on_ready=self._on_ready, on_error=self._on_error)
+        self.run: ScenarioRun | None = None
+        self.run_settings: ss.Settings | None = None
+        self.shown: list[ss.Settings] = []     # settings of every run swapped in, in order
+        self.rejected: list[str] = []          # messages of rejected control values
+        self.sweep: SweepResult | None = None
+        self.last_pose: geo.TruckPose | None = None
+        self._pending: tuple | None = None
+        self._sweep_generation = 0
+        self._closed = False
+        self._scale_dirty = False
+        self._wire()
+        self.request()
+        self._thread = threading.Thread(target=self._stream, name=f"vbi-stream-{client.client_id}", daemon=True)
+        self._thread.start()
+
+    # -- public -----------------------------------------------------------------
+    def current_run(self) -> ScenarioRun | None:
+        """The :class:`ScenarioRun` shown now (``None`` before the first run is ready)."""
+        return self.run
+
+    def request(self, **changes) -> int:
+        """Queue a re-simulation with ``changes`` to the settings; raises :class:`InputError` if out of range."""
+        new = self.settings.replace(**changes)
+        generation = self.simulator.request(new)   # validates first
+        self.settings = new
+        return generation
+
+    def close(self) -> None:
+        self._closed = True
+        self._sweep_generation += 1
+        self.simulator.stop()
+
+    # -- callbacks --------------------------------------------------------------
+    def _reject(self, message: str) -> None:
+        self.rejected.append(message)
+        self.panels.status.content = f"**Rejected**: {message}"
+
+    def _control(self, handle, apply) -> None:
+        """Register ``apply(value)`` for a control; programmatic assignments (no client) are ignored."""
+        @handle.on_update
+        def _(event) -> None:
+            if event.client is None:
+                return
+            try:
+                apply(handle.value)
+            except InputError as exc:
+                self._reject(str(exc))
+
+    def _wire(self) -> None:
+        p = self.panels
+        self._control(p.speed, lambda v: self.request(speed_kmh=v))
+        self._control(p.road, lambda v: self.request(road=v))
+        self._control(p.bump, lambda v: self.request(bump_height=v / 100.0))
+        self._control(p.layout, lambda v: self._layout(v, p.spans.value))
+        self._control(p.spans, lambda v: self._layout(p.layout.value, v))
+        self._control(p.vehicle, lambda v: self.request(vehicle=v))
+        self._control(p.seed, lambda v: self.request(seed=v, profile=0))
+        self._control(p.deck_scale, lambda v: self._set_scale(deck=v))
+        self._control(p.road_scale, lambda v: self._set_scale(road=v))
+        self._control(p.rate, self.playback.set_rate)
+        self._control(p.time, self.playback.seek)
+
+        @p.new_profile.on_click
+        def _(event) -> None:
+            seed = (self.settings.seed + 1) % (ss.SEED[1] + 1)
+            self.request(seed=seed, profile=0)
+            p.seed.value = seed
+
+        @p.play.on_click
+        def _(event) -> None:
+            self.playback.playing = not self.playback.playing
+            p.play.label = "Pause" if self.playback.playing else "Play"
+
+        @p.restart.on_click
+        def _(event) -> None:
+            self.playback.restart()
+            p.play.label = "Pause"
+
+        @p.sweep_run.on_click
+        def _(event) -> None:
+            try:
+                self.start_sweep(p.sweep_from.value, p.sweep_to.value, p.sweep_step.value, p.sweep_profiles.value)
+            except InputError as exc:
+                self._reject(str(exc))
+
+        @p.sweep_load.on_click
+        def _(event) -> None:
+            self.load_critical()
+
+    def _layout(self, layout: str, spans_text: str) -> None:
+        if layout not in ss.LAYOUTS:
+            raise InputError(f"span layout: unknown {layout!r} (choose from {', '.join(ss.LAYOUTS)})")
+        preset = ss.LAYOUTS[layout]
+        if preset is None:
+            spans = ss.parse_spans(spans_text)
+        else:
+            spans = load_bridge(preset).spans
+        self.request(spans=spans)
+
+    def _set_scale(self, deck=None, road=None) -> None:
+        scale = self.view.scale
+        if deck is not None:
+            ss._in_range("deflection exaggeration", deck, *DECK_EXAGGERATION, "×")
+            scale = geo.VerticalScale(deck=float(deck), road=scale.road)
+        if road is not None:
+            ss._in_range("road exaggeration", road, *ROAD_EXAGGERATION, "×")
+            scale = geo.VerticalScale(deck=scale.deck, road=float(road))
+        with self.lock:
+            self._new_scale = scale
+            self._scale_dirty = True
+
+    def _on_ready(self, run: ScenarioRun, settings: ss.Settings, generation: int) -> None:
+        with self.lock:
+            self._pending = (run, settings)
+
+    def _on_error(self, message: str, generation: int) -> None:
+        self._reject(message)
+
+    # -- sweep ------------------------------------------------------------------
+    def start_sweep(self, v_from, v_to, v_step, n_profiles) -> None:
+        """Start a speed sweep of the current configuration on a worker thread (progress bar updated)."""
+        for name, value in (("sweep from", v_from), ("sweep to", v_to)):
+            ss._in_range(name, value, *ss.SPEED_KMH, "km/h")
+        speeds = speed_range(f"{float(v_from)!r}:{float(v_to)!r}:{float(v_step)!r}")
+        if len(speeds) > MAX_SWEEP_SPEEDS:
+            raise InputError(f"sweep step: at most {MAX_SWEEP_SPEEDS} speeds, got {len(speeds)}")
+        profiles = ss._integer("profiles", n_profiles, 1, 20)
+        settings = self.settings
+        self._sweep_generation += 1
+        generation = self._sweep_generation
+        self.panels.sweep_load.disabled = True
+        self.panels.sweep_progress.value = 0.0
+        threading.Thread(target=self._sweep, args=(settings, speeds, profiles, generation), daemon=True,
+                         name="vbi-sweep").start()
+
+    def _sweep(self, settings: ss.Settings, speeds: np.ndarray, profiles: int, generation: int) -> None:
+        scenario = ss.scenario_for(settings)
+        random_road = settings.road != "bump"
+        n = profiles if random_road and settings.road != "smooth" else 1
+        rows = []
+        for i, v in enumerate(speeds):
+            if generation != self._sweep_generation:
+                return
+            if random_road:
+                rows.append(sweep_speed(scenario.bridge, scenario.vehicle, settings.road, float(v), n,
+                                        seed=settings.seed, approach=scenario.approach))
+            else:
+                run = run_scenario(ss.scenario_for(settings.replace(speed_kmh=float(v))), histories=False)
+                rows.append(dict(run.factors.values, max_sagging_x=run.factors.max_total_sagging_x,
+                                 max_hogging_x=run.factors.max_total_hogging_x))
+            self.panels.sweep_progress.value = 100.0 * (i + 1) / len(speeds)
+        result = combine(scenario.bridge, scenario.vehicle, settings.road, settings.seed, n, speeds, rows,
+                         approach=scenario.approach)
+        if generation != self._sweep_generation:
+            return
+        self.sweep = result
+        self.sweep_settings = settings
+        names = result.factor_names
+        self.panels.show_sweep(result.speeds_kmh, names, {k: result.mean(k) for k in names})
+        crit = self.critical()
+        lines = [f"{name}: max mean {result.critical(name).mean:.3f} at {result.critical(name).speed_kmh:g} km/h"
+                 for name in names]
+        self.panels.sweep_text.content = (f"{len(speeds)} speeds × {n} profile(s). " + "; ".join(lines)
+                                          + f"\n\n**Critical**: {crit[0]} at {crit[1].speed_kmh:g} km/h"
+                                          f" (profile {crit[1].worst_profile})")
+        self.panels.sweep_load.disabled = False
+
+    def critical(self) -> tuple[str, Critical]:
+        """The factor with the highest mean over the sweep and its :class:`Critical` speed."""
+        name = max(self.sweep.factor_names, key=lambda n: self.sweep.critical(n).mean)
+        return name, self.sweep.critical(name)
+
+    def load_critical(self) -> int | None:
+        """Load the run at the sweep's critical speed (its worst profile); returns the generation."""
+        if self.sweep is None:
+            return None
+        _, crit = self.critical()
+        profile = crit.worst_profile if self.sweep_settings.road not in ("bump", "smooth") else 0
+        base = self.sweep_settings.replace(speed_kmh=float(crit.speed_kmh), profile=profile)
+        self.settings = base
+        generation = self.simulator.request(base)
+        self.panels.speed.value = float(round(crit.speed_kmh))
+        return generation
+
+    # -- streaming --------------------------------------------------------------
+    def _install(self, run: ScenarioRun, settings: ss.Settings) -> None:
+        """Swap a finished run in (on the streaming thread)."""
+        old = self.run
+        front = None
+        if old is not None:
+            k = ss.step_index(old.result.time, self.playback.t)
+            front = float(old.result.front_position[k])
+        if old is None or _run_key(old) != _run_key(run):
+            self.view.build(run, self.view.scale)
+        else:
+            self.view.run = run
+            self.view.set_scale(self.view.scale)
+        if old is None or [s.name for s in old.model.sections] != [s.name for s in run.model.sections] \
+                or old.scenario.vehicle.n_axles != run.scenario.vehicle.n_axles:
+            self.panels.build_plots(run)
+        else:
+            self._update_plots(run)
+        res = run.result
+        self.playback.duration = float(res.time[-1])
+        if front is not None:   # keep the truck where it was on the road
+            self.playback.t = float(np.clip((front - res.front_position[0]) / res.speed, 0.0, res.time[-1]))
+        self.panels.time.max = round(float(res.time[-1]), 2)
+        self.panels.readout.content = factors_markdown(run)
+        self.panels.status.content = ""
+        if old is None:
+            self._home_camera(run)
+        self.run, self.run_settings = run, settings
+        self.shown.append(settings)
+
+    def _update_plots(self, run: ScenarioRun) -> None:
+        p = self.panels
+        idx = plot_indices(len(run.result.time))
+        res = run.result
+        for section in run.model.sections:
+            handle = p.moment_plots[section.name]
+            handle.data = (res.time[idx], res.moments[0, idx, section.node] / 1e3,
+                           res.static_moments[idx, section.node] / 1e3, np.zeros(len(idx)))
+        forces = res.contact_forces[0][idx] / 1e3
+        p.contact_plot.data = (res.time[idx], *forces.T, np.zeros(len(idx)))
+        p._idx, p._run = idx, run
+
+    def _home_camera(self, run: ScenarioRun) -> None:
+        mid = run.model.length / 2
+        self.client.camera.up_direction = (0.0, 0.0, 1.0)
+        self.client.camera.position = (mid - 12.0, -38.0 - 0.4 * run.model.length, 11.0)
+        self.client.camera.look_at = (mid, 0.0, -1.0)
+
+    def _follow(self, pose: geo.TruckPose) -> None:
+        x = float(pose.wheel_centre[:, 0].mean())
+        self.client.camera.look_at = (x, 0.0, 0.5)
+        self.client.camera.position = (x - 9.0, -20.0, 6.0)
+
+    def _stream(self) -> None:
+        period = 1.0 / FRAME_RATE
+        last = time.perf_counter()
+        next_frame = last
+        next_slow = last
+        shown_key = None
+        while not self._closed:
+            now = time.perf_counter()
+            wall_dt, last = now - last, now
+            try:
+                with self.lock:
+                    pending, self._pending = self._pending, None
+                    scale_dirty, self._scale_dirty = self._scale_dirty, False
+                with self.client.atomic():
+                    if pending is not None:
+                        self._install(*pending)
+                    if scale_dirty:
+                        self.view.set_scale(self._new_scale)
+                if self.run is not None:
+                    t = self.playback.advance(wall_dt)
+                    k = ss.step_index(self.run.result.time, t)
+                    key = (id(self.run), k, self.view.scale)
+                    if key != shown_key:
+                        with self.client.atomic():
+                            self.last_pose = self.view.frame(k)
+                            if self.panels.follow.value:
+                                self._follow(self.last_pose)
+                        shown_key = key
+                        self.frames.tick()
+                    if now >= next_slow:
+                        next_slow = now + 1.0 / SLOW_RATE
+                        self.panels.update_markers(t)
+                        self.panels.time.value = round(t, 2)
+                        front = float(self.run.result.front_position[k])
+                        self.panels.clock.content = (f"t = {t:5.2f} s of {self.playback.duration:.2f} s · "
+                                                     f"front axle x = {front:6.1f} m · {self.frames.fps():.0f} fps")
+            except Exception as exc:  # a vanished client ends its stream; anything else is reported
+                if self._closed or self.client.client_id not in self.client._viser_server.get_clients():
+                    return
+                self.panels.status.content = f"**Display error**: {exc}"
+            next_frame += period
+            delay = next_frame - time.perf_counter()
+            if delay < -period:           # fell behind: do not try to catch up in a burst
+                next_frame = time.perf_counter()
+                delay = 0.0
+            time.sleep(max(delay, 0.001))

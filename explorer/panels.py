@@ -1,0 +1,173 @@
+"""The GUI panel of one session: controls, uPlot histories, readouts and the speed-sweep panel.
+
+This module creates the handles and turns engine results into plot data and readout text
+(pure functions); :mod:`explorer.app` wires the callbacks.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import viser
+import viser.uplot as up
+
+from engine.presets import preset_names
+from engine.scenario import ScenarioRun
+
+from . import session as ss
+
+MAX_PLOT_POINTS = 400
+SERIES_COLOURS = ("#d9480f", "#1c7ed6", "#2f9e44", "#ae3ec9", "#f08c00", "#0c8599", "#e8590c", "#5f3dc4")
+DECK_EXAGGERATION = (1, 2000)
+ROAD_EXAGGERATION = (1, 50)
+
+
+def plot_indices(n: int, limit: int = MAX_PLOT_POINTS) -> np.ndarray:
+    """At most ``limit`` time-step indices spread over ``0 .. n-1`` (first and last included)."""
+    return np.unique(np.linspace(0, n - 1, min(n, limit)).round().astype(int))
+
+
+def marker(time_s: np.ndarray, t: float) -> np.ndarray:
+    """The current-time marker series: 1 at the sample nearest ``t`` (s), 0 elsewhere (its own 0–1 scale)."""
+    out = np.zeros(len(time_s))
+    if len(time_s):
+        out[int(np.argmin(np.abs(time_s - t)))] = 1.0
+    return out
+
+
+def moment_series(run: ScenarioRun, section_node: int, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Time (s), total and static bending moment (kN·m, sagging positive) at a node, at steps ``idx``."""
+    res = run.result
+    return res.time[idx], res.moments[0, idx, section_node] / 1e3, res.static_moments[idx, section_node] / 1e3
+
+
+def factors_markdown(run: ScenarioRun) -> str:
+    """Readout of the run: factors, maxima and their locations, minimum contact forces."""
+    f = run.factors
+    sc = run.scenario
+    rows = " | ".join(f"**{name}** {float(v[0]):.3f}" for name, v in f.values.items())
+    contact = ", ".join(f"{v / 1e3:.0f}" for v in f.min_contact_force[0])
+    lost = bool(np.any(f.min_contact_force[0] <= 0))
+    lines = [
+        f"**Run**: {sc.vehicle.name} on {sc.bridge.name} at {sc.speed_kmh:.0f} km/h, road {run.road.label}"
+        f" — {run.result.n_steps} steps, {run.elapsed_s * 1e3:.0f} ms",
+        f"Factors: {rows}",
+        f"Max sagging {float(f.max_total_sagging[0]) / 1e3:.1f} kN·m at x = {float(f.max_total_sagging_x[0]):.2f} m",
+    ]
+    if sc.bridge.is_continuous:
+        lines.append(f"Max hogging {float(f.max_total_hogging[0]) / 1e3:.1f} kN·m at "
+                     f"x = {float(f.max_total_hogging_x[0]):.2f} m")
+    lines.append(f"Min contact force per axle (kN): {contact}")
+    lines.append("**LOSS OF CONTACT** (total tyre force ≤ 0, wheel shown red)" if lost else "Contact: kept on every axle")
+    return "\n\n".join(lines)
+
+
+def _moment_plot(run: ScenarioRun, section, idx, t: float, order=None):
+    time_s, total, static = moment_series(run, section.node, idx)
+    return (time_s, total, static, marker(time_s, t))
+
+
+def _series(labels: list[str]) -> tuple:
+    out = [up.Series(label="t [s]")]
+    for i, label in enumerate(labels):
+        out.append(up.Series(label=label, stroke=SERIES_COLOURS[i % len(SERIES_COLOURS)], width=1.6))
+    out.append(up.Series(label="now", stroke="#e03131", width=1.5, scale="now"))
+    return tuple(out)
+
+
+_NOW_SCALE = {"now": up.Scale(range=(0.0, 1.0)), "x": up.Scale(time=False)}
+_AXES = (up.Axis(), up.Axis(), up.Axis(scale="now", show=False))
+
+
+class Panels:
+    """Every GUI handle of one session (``gui`` is ``client.gui``)."""
+
+    def __init__(self, gui, defaults: ss.Settings) -> None:
+        self.gui = gui
+        self.moment_plots: dict[str, object] = {}
+        self.contact_plot = None
+        self.sweep_plot = None
+        with gui.add_folder("Scenario"):
+            self.speed = gui.add_slider("Speed [km/h]", min=ss.SPEED_KMH[0], max=ss.SPEED_KMH[1], step=1.0,
+                                        initial_value=defaults.speed_kmh)
+            self.road = gui.add_dropdown("Roughness", ss.ROADS, initial_value=defaults.road,
+                                         hint="ISO 8608 class (random profile), smooth, or a (1-cos) bump at x = 3 m")
+            self.bump = gui.add_slider("Bump height [cm]", min=ss.BUMP_HEIGHT_M[0] * 100,
+                                       max=ss.BUMP_HEIGHT_M[1] * 100, step=0.5, initial_value=defaults.bump_height * 100)
+            self.layout = gui.add_dropdown("Span layout", tuple(ss.LAYOUTS), initial_value="2×15 m")
+            self.spans = gui.add_text("Custom spans [m]", "15, 20",
+                                      hint="1-5 spans of 5-60 m (multiples of 0.5 m), e.g. '15, 20'; choose 'custom'")
+            self.vehicle = gui.add_dropdown("Vehicle", tuple(preset_names("vehicles")), initial_value=defaults.vehicle)
+            self.seed = gui.add_number("Profile seed", defaults.seed, min=ss.SEED[0], max=ss.SEED[1], step=1)
+            self.new_profile = gui.add_button("New profile", hint="next seed")
+            self.status = gui.add_markdown("")
+        with gui.add_folder("View"):
+            self.deck_scale = gui.add_slider("Deflection exaggeration ×", min=DECK_EXAGGERATION[0],
+                                             max=DECK_EXAGGERATION[1], step=1, initial_value=500)
+            self.road_scale = gui.add_slider("Road exaggeration ×", min=ROAD_EXAGGERATION[0],
+                                             max=ROAD_EXAGGERATION[1], step=1, initial_value=10,
+                                             hint="road heights and suspension strokes; tyres are at true scale")
+            self.follow = gui.add_checkbox("Follow truck", False)
+        with gui.add_folder("Playback"):
+            self.play = gui.add_button("Pause", icon=viser.Icon.PLAYER_PAUSE)
+            self.restart = gui.add_button("Restart", icon=viser.Icon.REFRESH)
+            self.time = gui.add_slider("Time [s]", min=0.0, max=1.0, step=0.01, initial_value=0.0)
+            self.rate = gui.add_slider("Playback rate ×", min=ss.RATE[0], max=ss.RATE[1], step=0.1, initial_value=1.0)
+            self.clock = gui.add_markdown("")
+        with gui.add_folder("Results"):
+            self.readout = gui.add_markdown("Simulating …")
+        self.plots = gui.add_folder("Histories")
+        with gui.add_folder("Speed sweep", expand_by_default=False):
+            self.sweep_from = gui.add_number("From [km/h]", 40.0, min=ss.SPEED_KMH[0], max=ss.SPEED_KMH[1], step=5.0)
+            self.sweep_to = gui.add_number("To [km/h]", 140.0, min=ss.SPEED_KMH[0], max=ss.SPEED_KMH[1], step=5.0)
+            self.sweep_step = gui.add_number("Step [km/h]", 5.0, min=1.0, max=50.0, step=1.0)
+            self.sweep_profiles = gui.add_number("Profiles", 5, min=1, max=20, step=1)
+            self.sweep_run = gui.add_button("Run sweep", icon=viser.Icon.CHART_LINE)
+            self.sweep_progress = gui.add_progress_bar(0.0)
+            self.sweep_holder = gui.add_folder("Factors vs speed")
+            self.sweep_text = gui.add_markdown("")
+            self.sweep_load = gui.add_button("Load critical-speed run", disabled=True)
+        self.recording = gui.add_folder("Recording", expand_by_default=False)
+
+    # -- plots -------------------------------------------------------------------
+    def build_plots(self, run: ScenarioRun) -> None:
+        """(Re)create the history plots for ``run``'s sections and axles."""
+        for handle in list(self.moment_plots.values()) + [self.contact_plot]:
+            if handle is not None:
+                handle.remove()
+        self.moment_plots = {}
+        idx = plot_indices(len(run.result.time))
+        with self.plots:
+            for section in run.model.sections:
+                kind = "sagging" if section.kind == "sagging" else "hogging"
+                self.moment_plots[section.name] = self.gui.add_uplot(
+                    data=_moment_plot(run, section, idx, 0.0), series=_series(["total", "static"]),
+                    title=f"{section.name} ({kind}, x = {section.x:g} m): moment [kN·m]",
+                    scales=_NOW_SCALE, axes=_AXES, aspect=2.0)
+            n_axles = run.scenario.vehicle.n_axles
+            forces = run.result.contact_forces[0][idx] / 1e3
+            self.contact_plot = self.gui.add_uplot(
+                data=(run.result.time[idx], *forces.T, marker(run.result.time[idx], 0.0)),
+                series=_series([f"axle {i + 1}" for i in range(n_axles)]),
+                title="Contact force per axle [kN]", scales=_NOW_SCALE, axes=_AXES, aspect=2.0)
+        self._idx = idx
+        self._run = run
+
+    def update_markers(self, t: float) -> None:
+        """Move the current-time marker of every history plot to ``t`` (s)."""
+        time_s = self._run.result.time[self._idx]
+        mark = marker(time_s, t)
+        for handle in self.moment_plots.values():
+            handle.data = (*handle.data[:-1], mark)
+        if self.contact_plot is not None:
+            self.contact_plot.data = (*self.contact_plot.data[:-1], mark)
+
+    def show_sweep(self, speeds: np.ndarray, names: list[str], means: dict[str, np.ndarray]) -> None:
+        if self.sweep_plot is not None:
+            self.sweep_plot.remove()
+        series = [up.Series(label="v [km/h]")] + [
+            up.Series(label=n, stroke=SERIES_COLOURS[i % len(SERIES_COLOURS)], width=1.6) for i, n in enumerate(names)]
+        with self.sweep_holder:
+            self.sweep_plot = self.gui.add_uplot(
+                data=(np.asarray(speeds, float), *[np.asarray(means[n], float) for n in names]),
+                series=tuple(series), title="Mean factor vs speed", aspect=1.6,
+                scales={"x": up.Scale(time=False)})

@@ -1,0 +1,300 @@
+"""Geometry of the explorer's 3D scene: pure functions from engine arrays to vertices.
+
+Scene frame: ``x`` along the road (m, x = 0 at the bridge's left end, as in the engine),
+``y`` across the deck (m), ``z`` up (m). At rest the road surface is at ``z = 0``.
+
+Vertical scales (every displayed vertical motion is one of these):
+
+* deck deflection ``w`` (m, upward positive) × ``scale.deck`` (the "deflection
+  exaggeration" control);
+* road profile heights ``r`` (m, upward positive) × ``scale.road`` (the "road
+  exaggeration" control) — the road is rougher (±3 cm on class B) than the deck deflects
+  (about 1 mm), so one factor cannot show both;
+* displayed road surface ``z_s(x) = scale.road·r(x) + scale.deck·w(x)`` (``w = 0`` off the deck);
+* tyres at true scale: a wheel's bottom rests on ``z_s`` and its tyre is squashed by the
+  tyre compression ``F/K_t`` (m), ``F`` the total tyre force (N, compression positive);
+* suspension strokes ``(y_body + lever·θ) − y_axle`` (m) × ``scale.road``, so a body rides
+  the displayed road and bounces/pitches with the computed vehicle DOFs.
+
+Nothing here imports viser: every function returns numpy arrays (or trimesh meshes).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import trimesh
+
+from engine.bridge import BridgeModel
+from engine.vehicle import Vehicle
+
+DECK_WIDTH = 9.0          # m
+DECK_DEPTH = 1.2          # m, box section below the deck top
+ROAD_WIDTH = 7.0          # m
+ROAD_LAYER = 0.25         # m, road surface above the deck top at rest
+GROUND_Z = -7.0           # m, top of the ground under the bridge
+PIER_SIZE = (1.2, 6.0)    # m, along x and across y
+WHEEL_RADIUS = 0.5        # m
+WHEEL_WIDTH = 0.35        # m
+TRACK = 2.0               # m, distance between the left and right wheels of an axle
+BODY_WIDTH = 2.5          # m
+BODY_HEIGHT = 1.6         # m
+SUSPENSION_LENGTH = 0.45  # m, from the hub to the body floor at static equilibrium
+ARROW_M_PER_N = 1.0 / 100e3   # m of arrow per N of tyre force (1 m per 100 kN)
+DISPLAY_STEP = 0.1        # m, spacing of the road strip's cross-sections
+
+
+@dataclass(frozen=True)
+class VerticalScale:
+    """Exaggeration factors (dimensionless, ≥ 1) of deck deflections and road heights."""
+
+    deck: float = 500.0
+    road: float = 10.0
+
+
+# ---------------------------------------------------------------------------
+# deck, piers, markers, road
+# ---------------------------------------------------------------------------
+def deck_faces(n_nodes: int) -> np.ndarray:
+    """Triangles (n, 3) of the deck box: 4 vertices per node (see :func:`deck_vertices`), closed ends."""
+    faces = []
+    for i in range(n_nodes - 1):
+        a, b = 4 * i, 4 * (i + 1)
+        for k in range(4):  # four long faces: top, right side, bottom, left side
+            p, q = a + k, a + (k + 1) % 4
+            r, s = b + (k + 1) % 4, b + k
+            faces += [(p, s, r), (p, r, q)]
+    last = 4 * (n_nodes - 1)
+    faces += [(0, 1, 2), (0, 2, 3), (last, last + 2, last + 1), (last, last + 3, last + 2)]
+    return np.asarray(faces, dtype=np.uint32)
+
+
+def deck_vertices(x_nodes: np.ndarray, deflection: np.ndarray, scale: VerticalScale) -> np.ndarray:
+    """Vertices (4·n_nodes, 3) of the deck box, m.
+
+    Per node ``i`` (at ``x_nodes[i]`` m, nodal deflection ``deflection[i]`` m upward positive):
+    top-left, top-right, bottom-right, bottom-left corners; the top is at
+    ``-ROAD_LAYER + scale.deck·deflection[i]``.
+    """
+    x = np.asarray(x_nodes, dtype=float)
+    top = -ROAD_LAYER + scale.deck * np.asarray(deflection, dtype=float)
+    half = DECK_WIDTH / 2
+    corners = np.array([[half, 0.0], [-half, 0.0], [-half, -DECK_DEPTH], [half, -DECK_DEPTH]])
+    out = np.empty((len(x), 4, 3))
+    out[:, :, 0] = x[:, None]
+    out[:, :, 1] = corners[None, :, 0]
+    out[:, :, 2] = top[:, None] + corners[None, :, 1]
+    return out.reshape(-1, 3)
+
+
+def pier_boxes(model: BridgeModel) -> list[tuple[np.ndarray, np.ndarray]]:
+    """One box per support, ``(centre, dimensions)`` in m, from the ground to the deck's underside."""
+    top = -ROAD_LAYER - DECK_DEPTH
+    height = top - GROUND_Z
+    return [(np.array([float(model.x_nodes[n]), 0.0, GROUND_Z + height / 2]),
+             np.array([PIER_SIZE[0], PIER_SIZE[1], height])) for n in model.support_nodes]
+
+
+def section_markers(model: BridgeModel) -> list[tuple[str, float]]:
+    """``(name, x)`` of the reference sections (``C1``, ``B1``, ``C2`` …), x in m, left to right."""
+    return sorted(((s.name, float(s.x)) for s in model.sections), key=lambda item: item[1])
+
+
+def deck_deflection_at(x: np.ndarray, x_nodes: np.ndarray, deflection: np.ndarray) -> np.ndarray:
+    """Deck deflection (m, upward) at ``x`` by linear interpolation of the nodes; 0 off the deck."""
+    x = np.asarray(x, dtype=float)
+    w = np.interp(x, x_nodes, deflection)
+    return np.where((x >= x_nodes[0]) & (x <= x_nodes[-1]), w, 0.0)
+
+
+def surface_height(x: np.ndarray, road_x: np.ndarray, road_heights: np.ndarray, x_nodes: np.ndarray,
+                   deflection: np.ndarray, scale: VerticalScale) -> np.ndarray:
+    """Displayed road surface ``z_s`` (m) at ``x`` (m): ``scale.road·r(x) + scale.deck·w(x)``."""
+    r = np.interp(x, road_x, road_heights)
+    return scale.road * r + scale.deck * deck_deflection_at(x, x_nodes, deflection)
+
+
+def display_grid(x_start: float, x_end: float, step: float = DISPLAY_STEP) -> np.ndarray:
+    """Cross-section positions (m) of a road strip from ``x_start`` to ``x_end`` inclusive."""
+    n = max(2, int(np.ceil((x_end - x_start) / step - 1e-9)) + 1)
+    return np.linspace(x_start, x_end, n)
+
+
+def strip_faces(n: int) -> np.ndarray:
+    """Triangles of a strip with ``n`` cross-sections of 2 vertices (left, right), facing up."""
+    i = np.arange(n - 1)
+    a, b, c, d = 2 * i, 2 * i + 1, 2 * i + 2, 2 * i + 3
+    return np.concatenate([np.stack([a, c, b], 1), np.stack([b, c, d], 1)]).astype(np.uint32)
+
+
+def strip_vertices(x: np.ndarray, z: np.ndarray, width: float = ROAD_WIDTH) -> np.ndarray:
+    """Vertices (2·len(x), 3) of a flat strip of ``width`` m across y at heights ``z`` (m)."""
+    out = np.empty((len(x), 2, 3))
+    out[:, :, 0] = np.asarray(x)[:, None]
+    out[:, 0, 1], out[:, 1, 1] = width / 2, -width / 2
+    out[:, :, 2] = np.asarray(z)[:, None]
+    return out.reshape(-1, 3)
+
+
+# ---------------------------------------------------------------------------
+# trucks
+# ---------------------------------------------------------------------------
+def wheel_mesh() -> trimesh.Trimesh:
+    """A wheel centred at the origin, axis along y (radius :data:`WHEEL_RADIUS`, width :data:`WHEEL_WIDTH`)."""
+    mesh = trimesh.creation.cylinder(radius=WHEEL_RADIUS, height=WHEEL_WIDTH, sections=28)
+    mesh.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [1, 0, 0]))
+    return mesh
+
+
+def body_extents(vehicle: Vehicle) -> list[tuple[float, float]]:
+    """Per body ``(front, rear)`` offsets (m behind the front axle) of its box, 1 m beyond its axles."""
+    out = []
+    for b in range(len(vehicle.bodies)):
+        offsets = [a.offset for a in vehicle.axles if a.body == b]
+        out.append((min(offsets) - 1.2, max(offsets) + 1.0))
+    return out
+
+
+def body_mesh(length: float) -> trimesh.Trimesh:
+    """A body box of ``length`` m centred at the origin (floor at ``z = -BODY_HEIGHT/2``)."""
+    return trimesh.creation.box(extents=(length, BODY_WIDTH, BODY_HEIGHT))
+
+
+@dataclass
+class TruckPose:
+    """Where every part of the truck is at one instant (m, rad; see the module docstring).
+
+    Attributes
+    ----------
+    contact : (n_axles, 3) contact points on the displayed surface (y = 0).
+    wheel_centre : (n_axles, 3) wheel centres (y = 0; the two wheels of an axle sit at ±TRACK/2).
+    wheel_squash : (n_axles,) vertical scale of the wheel mesh, ``(2R − max(δ, 0)) / 2R``.
+    tyre_compression : (n_axles,) ``F/K_t`` (m, true scale; 0 for a moving force).
+    lost_contact : (n_axles,) bool, total tyre force ≤ 0.
+    body_centre : (n_bodies, 3); body_pitch : (n_bodies,) rad, positive when the front rises.
+    attach : (n_axles, 3) points under the bodies where the suspension springs end
+        (for an axle without body: the top of its block).
+    forces : (n_axles,) total tyre forces (N).
+    """
+
+    contact: np.ndarray
+    wheel_centre: np.ndarray
+    wheel_squash: np.ndarray
+    tyre_compression: np.ndarray
+    lost_contact: np.ndarray
+    body_centre: np.ndarray
+    body_pitch: np.ndarray
+    attach: np.ndarray
+    forces: np.ndarray
+
+
+def truck_pose(vehicle: Vehicle, axle_x: np.ndarray, surface_z: np.ndarray, forces: np.ndarray,
+               dofs: np.ndarray, scale: VerticalScale) -> TruckPose:
+    """Pose of the truck from one time step of the engine's arrays.
+
+    Parameters
+    ----------
+    vehicle : the vehicle.
+    axle_x : (n_axles,) axle positions (m), ``RunResult.axle_positions[k]``.
+    surface_z : (n_axles,) displayed surface under each axle (m), :func:`surface_height`.
+    forces : (n_axles,) total tyre forces (N, compression positive), ``RunResult.contact_forces[p, k]``.
+    dofs : (n_vehicle_dofs,) vehicle DOFs (m, rad; bodies' bounce and pitch, then axles),
+        ``RunResult.vehicle_displacements[p, k]``.
+    scale : vertical exaggeration; suspension strokes are multiplied by ``scale.road``.
+    """
+    axle_x = np.asarray(axle_x, dtype=float)
+    forces = np.asarray(forces, dtype=float)
+    kt = vehicle.tyre_stiffness
+    compression = np.divide(forces, kt, out=np.zeros_like(forces), where=kt > 0)
+    lift = np.maximum(-compression, 0.0)              # a tyre in tension shows a gap
+    squash = (2 * WHEEL_RADIUS - np.maximum(compression, 0.0)) / (2 * WHEEL_RADIUS)
+    bottom = np.asarray(surface_z, dtype=float) + lift
+    centre_z = bottom + WHEEL_RADIUS * squash
+    zeros = np.zeros_like(axle_x)
+    contact = np.stack([axle_x, zeros, np.asarray(surface_z, dtype=float)], axis=1)
+    wheel_centre = np.stack([axle_x, zeros, centre_z], axis=1)
+
+    # suspension attachment heights: hub + spring length + exaggerated stroke
+    attach_z = centre_z + SUSPENSION_LENGTH
+    for i, axle in enumerate(vehicle.axles):
+        d = vehicle.axle_dof[i]
+        if axle.body is None or d < 0:
+            continue
+        body = vehicle.bodies[axle.body]
+        lever = body.x_cg - axle.offset
+        stroke = dofs[2 * axle.body] + lever * dofs[2 * axle.body + 1] - dofs[d]
+        attach_z[i] += scale.road * stroke
+
+    front_x = axle_x[0] + vehicle.axles[0].offset
+    centres, pitches = [], []
+    attach = np.stack([axle_x, zeros, attach_z], axis=1)
+    for b, (front, rear) in enumerate(body_extents(vehicle)):
+        carried = [i for i, a in enumerate(vehicle.axles) if a.body == b]
+        xs, zs = axle_x[carried], attach_z[carried]
+        slope, intercept = np.polyfit(xs, zs, 1)       # rigid body through the attachment points
+        x_mid = front_x - 0.5 * (front + rear)
+        z_floor = intercept + slope * x_mid
+        pitch = float(np.arctan(slope))
+        centres.append([x_mid, 0.0, z_floor + BODY_HEIGHT / 2 * np.cos(pitch)])
+        pitches.append(pitch)
+        attach[carried, 2] = intercept + slope * xs
+    return TruckPose(contact=contact, wheel_centre=wheel_centre, wheel_squash=squash,
+                     tyre_compression=compression, lost_contact=forces <= 0.0,
+                     body_centre=np.asarray(centres, dtype=float).reshape(-1, 3),
+                     body_pitch=np.asarray(pitches, dtype=float), attach=attach, forces=forces)
+
+
+def pitch_quaternion(pitch: float) -> tuple[float, float, float, float]:
+    """``wxyz`` of a rotation about y that raises the +x end by ``pitch`` rad."""
+    half = -0.5 * pitch
+    return (float(np.cos(half)), 0.0, float(np.sin(half)), 0.0)
+
+
+def zigzag(start: np.ndarray, end: np.ndarray, coils: int = 6, radius: float = 0.12) -> np.ndarray:
+    """Line segments (2·coils·2, 2, 3) of a zigzag spring from ``start`` to ``end`` (m), drawn in x–z."""
+    t = np.linspace(0.0, 1.0, 4 * coils + 1)
+    offsets = radius * np.sin(2 * np.pi * coils * t) * (t > 0.05) * (t < 0.95)
+    points = start[None, :] + t[:, None] * (end - start)[None, :]
+    points[:, 0] += offsets
+    return np.stack([points[:-1], points[1:]], axis=1)
+
+
+def spring_segments(pose: TruckPose, vehicle: Vehicle) -> np.ndarray:
+    """Suspension springs (hub → body) and tyre springs (surface → hub) at both wheels, (n, 2, 3) m."""
+    parts = []
+    for side in (1.0, -1.0):
+        for i, axle in enumerate(vehicle.axles):
+            hub = pose.wheel_centre[i].copy()
+            if vehicle.axle_dof[i] >= 0:
+                low, high = hub.copy(), pose.attach[i].copy()
+                low[1] = high[1] = side * (TRACK / 2 - WHEEL_WIDTH)
+                low[2] += 0.05
+                parts.append(zigzag(low, high))
+                ground, top = pose.contact[i].copy(), hub.copy()
+                ground[1] = top[1] = side * (TRACK / 2 + WHEEL_WIDTH / 2 + 0.12)
+                parts.append(zigzag(ground, top, coils=4, radius=0.08))
+    if not parts:
+        return np.zeros((0, 2, 3))
+    return np.concatenate(parts)
+
+
+def arrow_segments(pose: TruckPose) -> tuple[np.ndarray, np.ndarray]:
+    """Contact-force arrows: segments (n, 2, 3) m and their colours (n, 2, 3) uint8.
+
+    Each axle gets a vertical arrow beside its left wheel, tip at the contact point, pointing down
+    (the tyre pushing on the road), length ``F·ARROW_M_PER_N``; a force ≤ 0 is drawn red,
+    pointing up.
+    """
+    segs, cols = [], []
+    y = TRACK / 2 + WHEEL_WIDTH / 2 + 0.45
+    for i, force in enumerate(pose.forces):
+        tip = pose.contact[i] + np.array([0.0, y, 0.0])
+        length = max(abs(force) * ARROW_M_PER_N, 0.05)
+        down = force > 0
+        tail = tip + np.array([0.0, 0.0, length if down else -length])
+        head = 0.25 * np.sign(tail[2] - tip[2])
+        colour = (30, 120, 230) if down else (230, 30, 30)
+        segs += [(tail, tip), (tip, tip + [0.15, 0.0, head]), (tip, tip + [-0.15, 0.0, head])]
+        cols += [(colour, colour)] * 3
+    return np.asarray(segs, dtype=float).reshape(-1, 2, 3), np.asarray(cols, dtype=np.uint8).reshape(-1, 2, 3)

@@ -1,0 +1,170 @@
+"""The viser scene of one session: builds the nodes for a run and moves them frame by frame.
+
+Geometry comes from :mod:`explorer.scene` (pure functions); this module only owns handles.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import trimesh
+
+from engine.scenario import ScenarioRun
+
+from . import scene as geo
+
+DECK_COLOUR = (178, 176, 170)
+PIER_COLOUR = (128, 126, 122)
+ROAD_COLOUR = (58, 58, 64)
+GROUND_COLOUR = (118, 146, 96)
+EMBANKMENT_COLOUR = (152, 138, 112)
+WHEEL_COLOUR = (38, 38, 40)
+LOST_COLOUR = (235, 25, 25)
+BODY_COLOURS = ((222, 142, 40), (60, 130, 200), (120, 170, 90))
+SPRING_COLOUR = (20, 20, 20)
+
+
+class SceneView:
+    """Scene nodes of one session under the root ``/vbi``."""
+
+    def __init__(self, scene) -> None:
+        self.scene = scene
+        self.run: ScenarioRun | None = None
+        self.scale = geo.VerticalScale()
+        self._handles: list = []
+        self.piers: list = []
+        self.markers: list = []
+        self.wheels: list[tuple] = []
+        self.bodies: list = []
+        self.blocks: list = []
+        self.axle_rods: list = []
+        self.lost: np.ndarray = np.zeros(0, dtype=bool)
+
+    # -- building ---------------------------------------------------------------
+    def _add(self, handle):
+        self._handles.append(handle)
+        return handle
+
+    def clear(self) -> None:
+        for handle in self._handles:
+            handle.remove()
+        self._handles, self.piers, self.markers, self.wheels, self.bodies = [], [], [], [], []
+        self.blocks, self.axle_rods = [], []
+
+    def build(self, run: ScenarioRun, scale: geo.VerticalScale) -> None:
+        """Create every node for ``run`` (replacing the previous run's nodes)."""
+        self.clear()
+        self.run, self.scale = run, scale
+        model, road, vehicle = run.model, run.road, run.scenario.vehicle
+        s = self.scene
+        length = model.length
+        x0, x1 = float(road.x[0]), float(road.x[-1])
+        ground = trimesh.creation.box(extents=(x1 - x0 + 80, 160, 0.2))
+        self._add(s.add_mesh_simple("/vbi/ground", ground.vertices, ground.faces, color=GROUND_COLOUR,
+                                    position=(0.5 * (x0 + x1), 0.0, geo.GROUND_Z - 0.1)))
+        for name, a, b in (("approach", x0, 0.0), ("exit", length, x1)):
+            if b - a > 0.2:
+                bank = trimesh.creation.box(extents=(b - a, geo.DECK_WIDTH, -geo.ROAD_LAYER - geo.GROUND_Z))
+                self._add(s.add_mesh_simple(f"/vbi/embankment/{name}", bank.vertices, bank.faces,
+                                            color=EMBANKMENT_COLOUR,
+                                            position=(0.5 * (a + b), 0.0, 0.5 * (geo.GROUND_Z - geo.ROAD_LAYER))))
+        for i, (centre, dims) in enumerate(geo.pier_boxes(model)):
+            box = trimesh.creation.box(extents=dims)
+            self.piers.append(self._add(s.add_mesh_simple(f"/vbi/bridge/pier/{i}", box.vertices, box.faces,
+                                                          color=PIER_COLOUR, position=tuple(centre))))
+        for name, x in geo.section_markers(model):
+            self.markers.append(self._add(s.add_label(f"/vbi/bridge/marker/{name}", name,
+                                                      position=(x, -geo.DECK_WIDTH / 2, 1.2),
+                                                      anchor="bottom-center", font_screen_scale=1.3)))
+            tick = np.array([[[x, -geo.DECK_WIDTH / 2 - 0.05, -geo.ROAD_LAYER - geo.DECK_DEPTH],
+                              [x, -geo.DECK_WIDTH / 2 - 0.05, 1.1]]])
+            self._add(s.add_line_segments(f"/vbi/bridge/tick/{name}", tick, (200, 30, 30), thickness=0.06))
+        n_nodes = model.n_nodes
+        self.deck = self._add(s.add_mesh_simple(
+            "/vbi/bridge/deck", geo.deck_vertices(model.x_nodes, np.zeros(n_nodes), scale),
+            geo.deck_faces(n_nodes), color=DECK_COLOUR, flat_shading=True, side="double"))
+        self.grid = {"approach": geo.display_grid(x0, 0.0), "deck": geo.display_grid(0.0, length),
+                     "exit": geo.display_grid(length, x1)}
+        self.roads = {}
+        for name, x in self.grid.items():
+            z = geo.surface_height(x, road.x, road.heights[0], model.x_nodes, np.zeros(n_nodes), scale)
+            self.roads[name] = self._add(s.add_mesh_simple(
+                f"/vbi/road/{name}", geo.strip_vertices(x, z), geo.strip_faces(len(x)), color=ROAD_COLOUR,
+                side="double", receive_shadow=False))
+        self._build_truck(vehicle)
+
+    def _build_truck(self, vehicle) -> None:
+        s = self.scene
+        wheel = geo.wheel_mesh()
+        rod = trimesh.creation.cylinder(radius=0.07, height=geo.TRACK, sections=10)
+        rod.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [1, 0, 0]))
+        for i in range(vehicle.n_axles):
+            pair = tuple(self._add(s.add_mesh_simple(f"/vbi/truck/wheel/{i}/{side}", wheel.vertices, wheel.faces,
+                                                     color=WHEEL_COLOUR))
+                         for side in ("left", "right"))
+            self.wheels.append(pair)
+            self.axle_rods.append(self._add(s.add_mesh_simple(f"/vbi/truck/axle/{i}", rod.vertices, rod.faces,
+                                                              color=(90, 90, 90))))
+        for b, (front, rear) in enumerate(geo.body_extents(vehicle)):
+            box = geo.body_mesh(rear - front)
+            self.bodies.append(self._add(s.add_mesh_simple(f"/vbi/truck/body/{b}", box.vertices, box.faces,
+                                                           color=BODY_COLOURS[b % len(BODY_COLOURS)])))
+        for i, axle in enumerate(vehicle.axles):
+            if axle.body is None:   # a mass on its tyre (sprung mass) or a pure force
+                box = trimesh.creation.box(extents=(1.2, geo.BODY_WIDTH, 0.8))
+                self.blocks.append((i, self._add(s.add_mesh_simple(f"/vbi/truck/block/{i}", box.vertices,
+                                                                   box.faces, color=BODY_COLOURS[0]))))
+        self.springs = self._add(s.add_line_segments("/vbi/truck/springs", np.zeros((1, 2, 3)), SPRING_COLOUR,
+                                                     thickness=0.04))
+        self.arrows = self._add(s.add_line_segments("/vbi/truck/arrows", np.zeros((1, 2, 3)), (30, 120, 230),
+                                                    thickness=0.09))
+        self.lost = np.zeros(vehicle.n_axles, dtype=bool)
+
+    def set_scale(self, scale: geo.VerticalScale) -> None:
+        """Change the exaggeration (the static road strips are recomputed; the rest at the next frame)."""
+        self.scale = scale
+        if self.run is None:
+            return
+        run = self.run
+        for name in ("approach", "exit"):
+            x = self.grid[name]
+            z = geo.surface_height(x, run.road.x, run.road.heights[0], run.model.x_nodes,
+                                   np.zeros(run.model.n_nodes), scale)
+            self.roads[name].vertices = geo.strip_vertices(x, z)
+
+    # -- one frame --------------------------------------------------------------
+    def frame(self, k: int) -> geo.TruckPose:
+        """Move every node to time step ``k`` of the current run; returns the truck pose shown."""
+        run, scale = self.run, self.scale
+        res, model, vehicle = run.result, run.model, run.scenario.vehicle
+        w = res.deflection[0, k]
+        self.deck.vertices = geo.deck_vertices(model.x_nodes, w, scale)
+        x = self.grid["deck"]
+        self.roads["deck"].vertices = geo.strip_vertices(
+            x, geo.surface_height(x, run.road.x, run.road.heights[0], model.x_nodes, w, scale))
+        axle_x = res.axle_positions[k]
+        surface = geo.surface_height(axle_x, run.road.x, run.road.heights[0], model.x_nodes, w, scale)
+        pose = geo.truck_pose(vehicle, axle_x, surface, res.contact_forces[0, k], res.vehicle_displacements[0, k],
+                              scale)
+        for i, (left, right) in enumerate(self.wheels):
+            centre = pose.wheel_centre[i]
+            squash = (1.0, 1.0, float(pose.wheel_squash[i]))
+            for handle, side in ((left, 1.0), (right, -1.0)):
+                handle.position = (centre[0], side * geo.TRACK / 2, centre[2])
+                handle.scale = squash
+            self.axle_rods[i].position = tuple(centre)
+            if pose.lost_contact[i] != self.lost[i]:
+                colour = LOST_COLOUR if pose.lost_contact[i] else WHEEL_COLOUR
+                left.color = right.color = colour
+        self.lost = pose.lost_contact.copy()
+        for b, handle in enumerate(self.bodies):
+            handle.position = tuple(pose.body_centre[b])
+            handle.wxyz = geo.pitch_quaternion(pose.body_pitch[b])
+        for i, handle in self.blocks:
+            handle.position = (pose.wheel_centre[i][0], 0.0, pose.attach[i][2] + 0.4)
+        springs = geo.spring_segments(pose, vehicle)
+        if len(springs):
+            self.springs.points = springs
+        segs, cols = geo.arrow_segments(pose)
+        self.arrows.points = segs
+        self.arrows.colors = cols
+        return pose

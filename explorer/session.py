@@ -1,0 +1,263 @@
+"""One explorer session (one browser tab): its settings, background re-simulation, playback clock.
+
+* :class:`Settings` — what the controls choose, validated on the server side by
+  :func:`validate` (a value outside a control's range is an :class:`InputError`, never simulated).
+* :class:`Simulator` — runs :func:`engine.scenario.run_scenario` on a worker thread; requests
+  that arrive while a run is in progress replace each other, and a run whose request has been
+  superseded is discarded, so the last value always wins and no stale run is shown.
+* :class:`Playback` — the playback clock (simulated seconds) with play/pause, rate and scrubbing.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import re
+import threading
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+from engine.bridge import Bridge
+from engine.errors import InputError
+from engine.presets import load_bridge, load_vehicle, preset_names
+from engine.scenario import KMH, RoadSpec, Scenario, ScenarioRun, run_scenario
+
+SPEED_KMH = (5.0, 150.0)           # km/h, speed slider range
+ROADS = ("smooth", "A", "B", "C", "D", "E", "bump")
+BUMP_HEIGHT_M = (0.01, 0.10)       # m, height of the (1 − cos) bump of the "bump" road
+BUMP_LENGTH_M = 1.0                # m
+BUMP_POSITION_M = 3.0              # m from the bridge's left end
+SEED = (0, 99_999)
+MAX_PROFILE = 9_999
+SPAN_M = (5.0, 60.0)               # m, each span of a custom layout
+MAX_SPANS = 5
+LAYOUTS = {"simply supported 15 m": "simply-supported-15", "2×15 m": "continuous-2x15",
+           "3×15 m": "continuous-3x15", "custom": None}
+RATE = (0.1, 2.0)                  # playback rate range
+APPROACH_M = 100.0
+
+
+@dataclass(frozen=True)
+class Settings:
+    """A session's scenario choice.
+
+    ``spans`` (m, left to right), ``vehicle`` preset name, ``speed_kmh`` (km/h), ``road``
+    (``"smooth"``, ``"A"`` … ``"E"`` or ``"bump"``), ``bump_height`` (m), ``seed`` and
+    ``profile`` (profile index of the seed).
+    """
+
+    spans: tuple[float, ...] = (15.0, 15.0)
+    vehicle: str = "2-axle"
+    speed_kmh: float = 80.0
+    road: str = "B"
+    bump_height: float = 0.05
+    seed: int = 1
+    profile: int = 0
+
+    def replace(self, **changes) -> "Settings":
+        return dataclasses.replace(self, **changes)
+
+
+def _in_range(name: str, value, low: float, high: float, unit: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise InputError(f"{name}: must be a finite number, got {value!r}")
+    if not (low <= value <= high):
+        raise InputError(f"{name}: must be in [{low:g}, {high:g}] {unit}, got {value!r}".rstrip())
+    return float(value)
+
+
+def _integer(name: str, value, low: int, high: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or value != int(value):
+        raise InputError(f"{name}: must be an integer, got {value!r}")
+    if not (low <= value <= high):
+        raise InputError(f"{name}: must be in [{low}, {high}], got {value!r}")
+    return int(value)
+
+
+def parse_spans(text: str) -> tuple[float, ...]:
+    """Spans (m) from a text like ``"15, 20"``: 1–5 spans, each 5–60 m and a multiple of 0.5 m."""
+    parts = [p for p in re.split(r"[,;\s+x×]+", str(text).strip()) if p]
+    try:
+        spans = tuple(float(p) for p in parts)
+    except ValueError:
+        raise InputError(f"spans: expected numbers in m separated by commas, got {text!r}") from None
+    return validate_spans(spans, text)
+
+
+def validate_spans(spans, shown=None) -> tuple[float, ...]:
+    shown = spans if shown is None else shown
+    if not (1 <= len(spans) <= MAX_SPANS):
+        raise InputError(f"spans: give 1 to {MAX_SPANS} spans, got {shown!r}")
+    for s in spans:
+        _in_range("spans", s, *SPAN_M, "m")
+        if abs(s * 2 - round(s * 2)) > 1e-9:
+            raise InputError(f"spans: every span must be a multiple of 0.5 m, got {shown!r}")
+    return tuple(float(s) for s in spans)
+
+
+def validate(settings: Settings) -> Settings:
+    """Check every field against the controls' ranges; raises :class:`InputError` naming the field."""
+    validate_spans(settings.spans)
+    if settings.vehicle not in preset_names("vehicles"):
+        raise InputError(f"vehicle: unknown {settings.vehicle!r} (choose from {', '.join(preset_names('vehicles'))})")
+    _in_range("speed", settings.speed_kmh, *SPEED_KMH, "km/h")
+    if settings.road not in ROADS:
+        raise InputError(f"roughness: unknown {settings.road!r} (choose from {', '.join(ROADS)})")
+    _in_range("bump height", settings.bump_height, *BUMP_HEIGHT_M, "m")
+    _integer("seed", settings.seed, *SEED)
+    _integer("profile", settings.profile, 0, MAX_PROFILE)
+    return settings
+
+
+def bridge_for(spans: tuple[float, ...]) -> Bridge:
+    """The bridge of a span layout: the shipped preset's section properties with these spans."""
+    base = load_bridge("continuous-2x15")
+    for preset in ("simply-supported-15", "continuous-2x15", "continuous-3x15"):
+        bridge = load_bridge(preset)
+        if bridge.spans == tuple(spans):
+            return bridge
+    name = "custom " + "+".join(f"{s:g}" for s in spans)
+    return dataclasses.replace(base, spans=tuple(spans), name=name)
+
+
+def road_spec(settings: Settings) -> RoadSpec:
+    if settings.road == "bump":
+        return RoadSpec(kind="bump", height=settings.bump_height, length=BUMP_LENGTH_M, position=BUMP_POSITION_M)
+    return RoadSpec(roughness=settings.road, seed=settings.seed)
+
+
+def scenario_for(settings: Settings) -> Scenario:
+    """The engine :class:`Scenario` of validated settings (100 m approach, Wilson-θ, Δt = 0.002 s)."""
+    return Scenario(bridge=bridge_for(settings.spans), vehicle=load_vehicle(settings.vehicle),
+                    speed=settings.speed_kmh * KMH, road=road_spec(settings), approach=APPROACH_M)
+
+
+def simulate(settings: Settings) -> ScenarioRun:
+    """One crossing with full histories for ``settings`` (profile ``settings.profile`` of the seed)."""
+    return run_scenario(scenario_for(settings), n_profiles=1, histories=True, first_profile=settings.profile)
+
+
+@dataclass
+class Simulator:
+    """Background re-simulation, latest request wins.
+
+    ``on_ready(run, settings, generation)`` is called on the worker thread when a run for the
+    most recent request is ready; ``on_error(message, generation)`` when it failed.
+    """
+
+    on_ready: Callable[[ScenarioRun, Settings, int], None]
+    on_error: Callable[[str, int], None] = lambda message, generation: None
+    runs_started: int = 0
+    runs_discarded: int = 0
+    _pending: Settings | None = None
+    _generation: int = 0
+    _lock: threading.Lock = field(default_factory=threading.Lock)
+    _wake: threading.Event = field(default_factory=threading.Event)
+    _stop: bool = False
+    _thread: threading.Thread | None = None
+
+    def request(self, settings: Settings) -> int:
+        """Validate ``settings`` (raises :class:`InputError`, nothing queued) and queue a run; returns its generation."""
+        validate(settings)
+        with self._lock:
+            self._generation += 1
+            self._pending = settings
+            generation = self._generation
+        self._wake.set()
+        if self._thread is None:
+            self._thread = threading.Thread(target=self._work, name="vbi-simulator", daemon=True)
+            self._thread.start()
+        return generation
+
+    @property
+    def generation(self) -> int:
+        return self._generation
+
+    def stop(self) -> None:
+        self._stop = True
+        self._wake.set()
+
+    def _work(self) -> None:
+        while not self._stop:
+            self._wake.wait()
+            self._wake.clear()
+            with self._lock:
+                settings, generation, self._pending = self._pending, self._generation, None
+            if settings is None or self._stop:
+                continue
+            self.runs_started += 1
+            try:
+                run = simulate(settings)
+            except (InputError, FloatingPointError) as exc:
+                if generation == self._generation:
+                    self.on_error(str(exc), generation)
+                continue
+            if generation != self._generation:   # superseded while running: never shown
+                self.runs_discarded += 1
+                continue
+            self.on_ready(run, settings, generation)
+
+
+@dataclass
+class Playback:
+    """Playback clock: simulated time ``t`` (s) advancing at ``rate`` × wall time while playing.
+
+    At the end of the crossing it holds for ``hold_s`` wall seconds and starts again.
+    """
+
+    duration: float = 0.0
+    t: float = 0.0
+    rate: float = 1.0
+    playing: bool = True
+    hold_s: float = 1.0
+    _held: float = 0.0
+
+    def advance(self, wall_dt: float) -> float:
+        """Advance by ``wall_dt`` wall seconds; returns the new ``t`` (s)."""
+        if self.playing and self.duration > 0:
+            if self.t >= self.duration:
+                self._held += wall_dt
+                if self._held >= self.hold_s:
+                    self.t, self._held = 0.0, 0.0
+            else:
+                self.t = min(self.duration, self.t + wall_dt * self.rate)
+        return self.t
+
+    def set_rate(self, rate: float) -> None:
+        self.rate = _in_range("playback rate", rate, *RATE, "×")
+
+    def seek(self, t: float) -> None:
+        self.t = _in_range("time", t, 0.0, max(self.duration, 0.0), "s")
+        self._held = 0.0
+
+    def restart(self) -> None:
+        self.t, self._held, self.playing = 0.0, 0.0, True
+
+
+def step_index(time_s, t: float) -> int:
+    """Index of the time step at ``t`` (s) in a uniform ``time_s`` array (clamped)."""
+    if len(time_s) < 2:
+        return 0
+    dt = time_s[1] - time_s[0]
+    return int(min(len(time_s) - 1, max(0, round((t - time_s[0]) / dt))))
+
+
+class FrameCounter:
+    """Frames per second over a sliding window (for the benchmark and the readout)."""
+
+    def __init__(self) -> None:
+        self.count = 0
+        self._times: list[float] = []
+
+    def tick(self) -> None:
+        now = time.perf_counter()
+        self.count += 1
+        self._times.append(now)
+        while self._times and now - self._times[0] > 2.0:
+            self._times.pop(0)
+
+    def fps(self) -> float:
+        if len(self._times) < 2:
+            return 0.0
+        return (len(self._times) - 1) / (self._times[-1] - self._times[0])
