@@ -1,4 +1,4 @@
-"""The ``vbi`` command line: ``vbi info``, ``vbi run``, ``vbi bench``.
+"""The ``vbi`` command line: ``vbi info``, ``vbi run``, ``vbi bench``, ``vbi explore``.
 
 Bad input prints one line ``vbi: error: <field>: <problem>`` and exits with
 status 2 before anything is written.
@@ -88,6 +88,11 @@ def build_parser() -> argparse.ArgumentParser:
     bench = sub.add_parser("bench", help="measure the engine's speed")
     bench.add_argument("--json", action="store_true", help="print one JSON object")
     bench.add_argument("--repeat", default="7", help="repetitions per case, median reported (default %(default)s)")
+
+    explore = sub.add_parser("explore", help="interactive 3D explorer in the browser (viser)")
+    explore.add_argument("--host", default="127.0.0.1", help="address to bind (default %(default)s)")
+    explore.add_argument("--port", default="8080", help="port (default %(default)s; the next free one if taken)")
+    explore.add_argument("--output-dir", default="./recordings", help="folder for saved recordings (default %(default)s)")
     return parser
 
 
@@ -180,7 +185,16 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
-COMMANDS = {"info": cmd_info, "run": cmd_run, "bench": cmd_bench}
+def cmd_explore(args: argparse.Namespace) -> int:
+    from .app import serve
+
+    port = _int("port", args.port)
+    if not 1 <= port <= 65535:
+        raise InputError(f"port: must be in 1..65535, got {args.port!r}")
+    return serve(args.host, port, Path(args.output_dir))
+
+
+COMMANDS = {"info": cmd_info, "run": cmd_run, "bench": cmd_bench, "explore": cmd_explore}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -67,7 +67,7 @@ def deck_faces(n_nodes: int) -> np.ndarray:
             faces += [(p, s, r), (p, r, q)]
     last = 4 * (n_nodes - 1)
     faces += [(0, 1, 2), (0, 2, 3), (last, last + 2, last + 1), (last, last + 3, last + 2)]
-    return np.asarray(faces, dtype=np.uint32)
+    return np.asarray(faces, dtype=np.uint32)[:, ::-1].copy()   # outward normals
 
 
 def deck_vertices(x_nodes: np.ndarray, deflection: np.ndarray, scale: VerticalScale) -> np.ndarray:
@@ -125,7 +125,7 @@ def strip_faces(n: int) -> np.ndarray:
     """Triangles of a strip with ``n`` cross-sections of 2 vertices (left, right), facing up."""
     i = np.arange(n - 1)
     a, b, c, d = 2 * i, 2 * i + 1, 2 * i + 2, 2 * i + 3
-    return np.concatenate([np.stack([a, c, b], 1), np.stack([b, c, d], 1)]).astype(np.uint32)
+    return np.concatenate([np.stack([a, b, c], 1), np.stack([b, d, c], 1)]).astype(np.uint32)
 
 
 def strip_vertices(x: np.ndarray, z: np.ndarray, width: float = ROAD_WIDTH) -> np.ndarray:

@@ -1,0 +1,99 @@
+"""Explorer sessions without a browser: server-side validation, latest-request-wins, playback clock."""
+
+from __future__ import annotations
+
+import math
+import threading
+
+import numpy as np
+import pytest
+
+from engine.errors import InputError
+from engine.scenario import KMH, run_scenario
+from explorer import session as ss
+
+
+@pytest.mark.parametrize("changes, field", [
+    ({"speed_kmh": 151.0}, "speed"), ({"speed_kmh": 4.9}, "speed"), ({"speed_kmh": math.nan}, "speed"),
+    ({"speed_kmh": math.inf}, "speed"), ({"speed_kmh": "80"}, "speed"), ({"road": "F"}, "roughness"),
+    ({"spans": (3.0,)}, "spans"), ({"spans": (15.2,)}, "spans"), ({"spans": (15.0,) * 6}, "spans"),
+    ({"spans": ()}, "spans"), ({"vehicle": "bus"}, "vehicle"), ({"seed": -1}, "seed"), ({"seed": 1.5}, "seed"),
+    ({"seed": 100_000}, "seed"), ({"bump_height": 0.5}, "bump height"), ({"profile": -2}, "profile"),
+])
+def test_out_of_range_settings_are_rejected_naming_the_field(changes, field):
+    with pytest.raises(InputError, match=f"^{field}: "):
+        ss.validate(ss.Settings().replace(**changes))
+
+
+def test_custom_spans_text():
+    assert ss.parse_spans("15, 20") == (15.0, 20.0)
+    assert ss.parse_spans("12.5 30") == (12.5, 30.0)
+    for bad in ("", "abc", "15, -3", "15, 70", "1e400"):
+        with pytest.raises(InputError, match="^spans: "):
+            ss.parse_spans(bad)
+    assert ss.bridge_for((15.0, 15.0, 15.0)).name == "continuous-3x15"
+    custom = ss.bridge_for((15.0, 20.0))
+    assert custom.spans == (15.0, 20.0) and custom.E == ss.bridge_for((15.0,)).E
+
+
+def test_out_of_range_request_is_never_simulated():
+    ready = []
+    sim = ss.Simulator(on_ready=lambda run, settings, generation: ready.append(settings))
+    with pytest.raises(InputError):
+        sim.request(ss.Settings(speed_kmh=1000.0))
+    assert sim.runs_started == 0 and sim.generation == 0 and sim._thread is None and ready == []
+
+
+def test_latest_request_wins_and_no_stale_run_is_shown():
+    delivered = []
+    done = threading.Event()
+
+    def on_ready(run, settings, generation):
+        delivered.append((run, settings, generation))
+        if settings.speed_kmh == 100.0:
+            done.set()
+
+    sim = ss.Simulator(on_ready=on_ready)
+    try:
+        for speed in (60.0, 70.0, 80.0, 90.0, 100.0):   # a fast slider drag
+            last = sim.request(ss.Settings(speed_kmh=speed, vehicle="5-axle"))
+        assert done.wait(30)
+    finally:
+        sim.stop()
+    assert [s.speed_kmh for _, s, _ in delivered] == [100.0]
+    run, settings, generation = delivered[0]
+    assert generation == last
+    assert sim.runs_started <= 2 and sim.runs_started == 1 + sim.runs_discarded
+    assert run.result.speed == pytest.approx(100.0 * KMH)
+    reference = run_scenario(ss.scenario_for(settings))
+    np.testing.assert_array_equal(run.result.moments, reference.result.moments)
+
+
+def test_bump_road_and_profile_index_reach_the_engine():
+    bump = ss.scenario_for(ss.Settings(road="bump", bump_height=0.07))
+    assert (bump.road.kind, bump.road.height, bump.road.position) == ("bump", 0.07, ss.BUMP_POSITION_M)
+    second = ss.simulate(ss.Settings(road="A", seed=4, profile=2))
+    reference = run_scenario(ss.scenario_for(ss.Settings(road="A", seed=4)), n_profiles=3)
+    np.testing.assert_allclose(second.road.heights[0], reference.road.heights[2])
+
+
+def test_playback_clock():
+    clock = ss.Playback(duration=4.0)
+    assert clock.advance(1.0) == 1.0
+    clock.set_rate(0.5)
+    assert clock.advance(1.0) == 1.5
+    clock.playing = False
+    assert clock.advance(10.0) == 1.5
+    clock.playing = True
+    clock.set_rate(2.0)
+    assert clock.advance(10.0) == 4.0            # held at the end …
+    assert clock.advance(0.5) == 4.0
+    assert clock.advance(0.6) == 0.0             # … then starts again
+    for bad in (0.05, 2.5, math.nan):
+        with pytest.raises(InputError, match="^playback rate: "):
+            clock.set_rate(bad)
+    with pytest.raises(InputError, match="^time: "):
+        clock.seek(5.0)
+    clock.seek(2.5)
+    assert clock.t == 2.5
+    assert ss.step_index(np.arange(0, 1.0, 0.002), 0.5011) == 251
