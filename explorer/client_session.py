@@ -68,6 +68,8 @@ class ClientSession:
     def request(self, **changes) -> int:
         """Queue a re-simulation with ``changes`` to the settings; raises :class:`InputError` if out of range."""
         new = self.settings.replace(**changes)
+        if new == self.settings and self.simulator.generation > 0:
+            return self.simulator.generation      # nothing changed: no new run
         generation = self.simulator.request(new)   # validates first
         self.settings = new
         return generation
@@ -99,7 +101,7 @@ class ClientSession:
         self._control(p.road, lambda v: self.request(road=v))
         self._control(p.bump, lambda v: self.request(bump_height=v / 100.0))
         self._control(p.layout, lambda v: self._layout(v, p.spans.value))
-        self._control(p.spans, lambda v: self._layout(p.layout.value, v))
+        self._control(p.spans, lambda v: self._layout(p.layout.value, v) if p.layout.value == "custom" else None)
         self._control(p.vehicle, lambda v: self.request(vehicle=v))
         self._control(p.seed, lambda v: self.request(seed=v, profile=0))
         self._control(p.deck_scale, lambda v: self._set_scale(deck=v))

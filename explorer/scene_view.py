@@ -42,6 +42,9 @@ class SceneView:
     # -- building ---------------------------------------------------------------
     def _add(self, handle):
         self._handles.append(handle)
+        if hasattr(handle, "cast_shadow"):   # no shadow pass: software WebGL (projectors, CI) stays fluid
+            handle.cast_shadow = False
+            handle.receive_shadow = False
         return handle
 
     def clear(self) -> None:

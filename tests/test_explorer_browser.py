@@ -1,0 +1,342 @@
+"""The explorer in a real browser: Debian chromium driven by playwright against a live server.
+
+One browser and one server for the whole module (start-up costs seconds on two cores).
+Without chromium or playwright these tests are skipped with the reason — except in CI
+(``CI=true``), where a missing browser is a failure.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import io
+import os
+import shutil
+import socket
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from engine.scenario import KMH, run_scenario
+
+CHROMIUM = os.environ.get("VBI_CHROMIUM", "/usr/bin/chromium")
+SCREENSHOT = Path(__file__).resolve().parent.parent / "docs" / "explorer.png"
+ARGS = ["--no-sandbox", "--disable-gpu", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
+        "--disable-background-networking", "--disable-component-update", "--disable-sync", "--no-first-run",
+        "--disable-quic"]
+TIMEOUT = 60.0
+
+
+def _missing(reason: str):
+    if os.environ.get("CI", "").lower() == "true":
+        pytest.fail(f"CI needs the browser tests: {reason}")
+    pytest.skip(reason)
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def wait_for(condition, timeout: float = TIMEOUT, what: str = "condition"):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        value = condition()
+        if value:
+            return value
+        time.sleep(0.05)
+    raise AssertionError(f"timed out after {timeout:g} s waiting for {what}")
+
+
+@pytest.fixture(scope="module")
+def browser():
+    if not (os.path.exists(CHROMIUM) or shutil.which(CHROMIUM)):
+        _missing(f"no chromium at {CHROMIUM} (apt-get install chromium)")
+    try:
+        from playwright.sync_api import sync_playwright
+    except ImportError:
+        _missing("playwright is not installed (pip install -e '.[test]')")
+    with sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+        yield b
+        b.close()
+
+
+@pytest.fixture(scope="module")
+def app():
+    from explorer.app import ExplorerApp
+
+    explorer = ExplorerApp(host="127.0.0.1", port=_free_port())
+    yield explorer
+    explorer.stop()
+
+
+def open_tab(browser, app):
+    """A new browser context on the explorer; returns (context, page, its server-side session)."""
+    before = set(app.sessions)
+    context = browser.new_context(viewport={"width": 1200, "height": 720})
+    page = context.new_page()
+    page.set_default_timeout(TIMEOUT * 1000)
+    page.goto(app.url, wait_until="domcontentloaded")
+    (client_id,) = wait_for(lambda: tuple(set(app.sessions) - before)[:1], what="the client to connect")
+    session = app.sessions[client_id]
+    page.wait_for_selector("canvas", state="attached")
+    page.get_by_text("Speed [km/h]").wait_for()
+    wait_for(lambda: session.run is not None and session.frames.count > 5, what="the first run to play")
+    return context, page, session
+
+
+@pytest.fixture(scope="module")
+def tab(browser, app):
+    context, page, session = open_tab(browser, app)
+    yield page, session
+    context.close()
+
+
+def wait_run(session, predicate, what):
+    """Wait until the run shown satisfies ``predicate(settings)``; returns the run."""
+    wait_for(lambda: session.run_settings is not None and predicate(session.run_settings), what=what)
+    return session.run
+
+
+def readout(page) -> str:
+    """The page's text (the readouts are markdown paragraphs in the panel)."""
+    return page.inner_text("body")
+
+
+def choose(page, label: str, option: str) -> None:
+    page.get_by_label(label).click()
+    page.get_by_role("option", name=option, exact=True).click()
+
+
+def slider(page, index: int):
+    return page.get_by_role("slider").nth(index)
+
+
+def project(camera, point) -> tuple[float, float]:
+    """Pixel (x, y) of a world point in the client's canvas (pinhole camera of the viewer)."""
+    position, target = np.asarray(camera.position), np.asarray(camera.look_at)
+    up = np.asarray(camera.up_direction)
+    forward = (target - position) / np.linalg.norm(target - position)
+    right = np.cross(forward, up)
+    right /= np.linalg.norm(right)
+    true_up = np.cross(right, forward)
+    rel = np.asarray(point, dtype=float) - position
+    depth = rel @ forward
+    f = 1.0 / np.tan(camera.fov / 2)
+    x_ndc = f * (rel @ right) / depth / camera.aspect
+    y_ndc = f * (rel @ true_up) / depth
+    return (x_ndc + 1) / 2 * camera.image_width, (1 - y_ndc) / 2 * camera.image_height
+
+
+def screenshot_pixels(page) -> np.ndarray:
+    from PIL import Image
+
+    return np.asarray(Image.open(io.BytesIO(page.screenshot())).convert("RGB")).astype(int)
+
+
+CONTROLS = ["Speed [km/h]", "Roughness", "Bump height [cm]", "Span layout", "Custom spans [m]", "Vehicle",
+            "Profile seed", "New profile", "Deflection exaggeration ×", "Road exaggeration ×", "Follow truck",
+            "Pause", "Restart", "Time [s]", "Playback rate ×", "Run sweep", "Load critical-speed run"]
+
+
+def test_page_loads_renders_the_deck_and_shows_every_control(tab):
+    page, session = tab
+    page.get_by_text("Speed sweep").click()           # expand the (collapsed) sweep panel
+    page.get_by_text("Run sweep").wait_for()
+    text = page.inner_text("body")
+    for label in CONTROLS + ["C1 (sagging", "B1 (hogging", "C2 (sagging", "Contact force per axle",
+                             "Factors:", "SDAF1", "HDAF", "Max sagging", "Max hogging", "Min contact force"]:
+        assert label in text, label
+    # the deck is where the camera says it is: its pixels are concrete grey, not sky or grass
+    camera = session.client.camera
+    time.sleep(1.0)
+    pixels = screenshot_pixels(page)
+    scale_x = pixels.shape[1] / camera.image_width
+    length = session.run.model.length
+    greys = 0
+    for fraction in (0.35, 0.6, 0.85):   # between the section markers
+        u, v = project(camera, (fraction * length, -4.6, -0.9))   # the deck's front face
+        patch = pixels[int(v * scale_x) - 2:int(v * scale_x) + 3, int(u * scale_x) - 2:int(u * scale_x) + 3]
+        r, g, b = patch.reshape(-1, 3).mean(axis=0)
+        greys += abs(r - g) < 20 and abs(g - b) < 20 and 60 < g < 240
+    assert greys >= 2, "the deck region of the screenshot is not the deck's grey"
+    background = pixels[5:40, 400:600].reshape(-1, 3).mean(axis=0)
+    assert np.abs(pixels.reshape(-1, 3) - background).sum(axis=1).max() > 100   # not a blank canvas
+
+
+def test_readme_screenshot(tab):
+    """Pause with the truck over the pier, turn on nothing else, and save the README's picture."""
+    page, session = tab
+    res = session.run.result
+    k = int(np.argmin(np.abs(res.axle_positions[:, 0] - 0.62 * session.run.model.length)))
+    page.get_by_role("button", name="Pause").click()
+    wait_for(lambda: not session.playback.playing, what="pause")
+    session.playback.seek(float(res.time[k]))
+    time.sleep(1.5)
+    SCREENSHOT.parent.mkdir(exist_ok=True)
+    tmp = SCREENSHOT.with_suffix(".tmp.png")
+    page.screenshot(path=str(tmp))
+    tmp.replace(SCREENSHOT)
+    frozen = session.playback.t
+    time.sleep(0.3)
+    assert session.playback.t == frozen
+    page.get_by_role("button", name="Play").click()
+    wait_for(lambda: session.playback.playing, what="play")
+    page.get_by_role("button", name="Restart").click()
+    wait_for(lambda: session.playback.t < 1.0, what="restart")
+
+
+def test_speed_slider_resimulates_at_the_new_speed(tab):
+    page, session = tab
+    before_text = readout(page)
+    before = session.run
+    assert session.run_settings.speed_kmh == 80.0
+    slider(page, 0).focus()
+    for _ in range(7):               # a quick drag: only the last value must end up shown
+        page.keyboard.press("ArrowRight")
+    run = wait_run(session, lambda s: s.speed_kmh == 87.0, "the run at 87 km/h")
+    assert run is not before
+    assert run.scenario.speed == pytest.approx(87.0 * KMH) and run.result.speed == pytest.approx(87.0 * KMH)
+    assert session.shown[-1].speed_kmh == 87.0
+    reference = run_scenario(run.scenario)
+    np.testing.assert_array_equal(run.result.moments, reference.result.moments)
+    wait_for(lambda: "at 87 km/h" in readout(page), what="the readout of the new run")
+    assert readout(page) != before_text
+    time.sleep(0.5)
+    assert session.run_settings.speed_kmh == 87.0       # nothing stale arrived later
+
+
+def test_roughness_change_regenerates_the_road(tab):
+    page, session = tab
+    old = session.run
+    choose(page, "Roughness", "D")
+    run = wait_run(session, lambda s: s.road == "D", "the class D run")
+    assert run.road.label.startswith("ISO 8608 class D") and not np.allclose(run.road.heights, old.road.heights)
+    assert np.std(run.road.heights) > 3 * np.std(old.road.heights)
+    strip = session.view.roads["approach"].vertices.reshape(-1, 2, 3)
+    wait_for(lambda: session.view.run is run, what="the scene to show the new run")
+    strip = session.view.roads["approach"].vertices.reshape(-1, 2, 3)
+    expected = session.view.scale.road * np.interp(strip[:, 0, 0], run.road.x, run.road.heights[0])
+    np.testing.assert_allclose(strip[:, 0, 2], expected, atol=1e-5)
+
+
+def test_three_spans_rebuild_the_beam_with_four_supports(tab):
+    page, session = tab
+    choose(page, "Span layout", "3×15 m")
+    run = wait_run(session, lambda s: s.spans == (15.0, 15.0, 15.0), "the 3x15 run")
+    wait_for(lambda: session.view.run is run, what="the scene to show the new run")
+    assert len(session.view.piers) == 4
+    np.testing.assert_allclose([p.position[0] for p in session.view.piers], [0.0, 15.0, 30.0, 45.0])
+    assert sorted(m.text for m in session.view.markers) == ["B1", "B2", "C1", "C2", "C3"]
+    assert session.view.deck.vertices.shape == (4 * run.model.n_nodes, 3)
+    page.get_by_text("C3 (sagging").wait_for()
+    page.get_by_text("B2 (hogging").wait_for()
+    wait_for(lambda: "HDAF2" in readout(page), what="the 3-span factors")
+
+
+def test_invalid_values_reaching_the_server_are_rejected(tab, app):
+    page, session = tab
+    from viser import _messages
+
+    generation, runs = session.simulator.generation, len(session.shown)
+    speed = session.panels.speed
+    message = _messages.GuiUpdateMessage(speed._impl.uuid, {"value": 1000.0})   # what a forged client sends
+    gui = session.client.gui
+    asyncio.run_coroutine_threadsafe(gui._handle_gui_updates(session.client.client_id, message),
+                                     gui._event_loop).result(10)
+    wait_for(lambda: session.rejected, what="the rejection")
+    assert session.rejected[-1].startswith("speed: must be in [5, 150] km/h")
+    page.get_by_text("Rejected").wait_for()
+    # a malformed custom layout typed into the page is rejected too
+    # viser's text-input label has no for=: find the field by its initial value, then keep its id
+    field_id = page.locator("input.mantine-TextInput-input[value='15, 20']").get_attribute("id")
+    field = page.locator(f"[id='{field_id}']")
+    field.fill("15, abc")
+    field.press("Enter")
+    choose(page, "Span layout", "custom")
+    wait_for(lambda: any(m.startswith("spans: ") for m in session.rejected), what="the spans rejection")
+    time.sleep(0.5)
+    assert session.simulator.generation == generation and len(session.shown) == runs
+    assert session.run_settings.speed_kmh == 87.0 and session.run_settings.spans == (15.0, 15.0, 15.0)
+
+
+def test_two_browser_contexts_keep_independent_scenarios(browser, app, tab):
+    page, session = tab
+    context, page2, session2 = open_tab(browser, app)
+    try:
+        assert session2 is not session
+        assert session2.run_settings.speed_kmh == 80.0 and session2.run_settings.spans == (15.0, 15.0)
+        slider(page2, 0).focus()
+        page2.keyboard.press("ArrowLeft")
+        page2.keyboard.press("ArrowLeft")
+        wait_run(session2, lambda s: s.speed_kmh == 78.0, "the second tab's run at 78 km/h")
+        assert session.run_settings.speed_kmh == 87.0 and session.run_settings.spans == (15.0, 15.0, 15.0)
+        assert len(session2.view.piers) == 3 and len(session.view.piers) == 4
+        wait_for(lambda: "at 78 km/h" in readout(page2), what="the second tab's readout")
+        assert "at 87 km/h" in readout(page) and "at 78 km/h" not in readout(page)
+    finally:
+        context.close()
+    wait_for(lambda: session2.client.client_id not in app.sessions, what="the closed tab's session to end")
+
+
+def test_loss_of_contact_is_highlighted(tab):
+    page, session = tab
+    choose(page, "Span layout", "2×15 m")
+    choose(page, "Roughness", "E")
+    slider(page, 0).focus()
+    page.keyboard.press("End")                      # 150 km/h on a class E road: the wheels leave the road
+    run = wait_run(session, lambda s: s.road == "E" and s.speed_kmh == 150.0 and s.spans == (15.0, 15.0),
+                   "the class E run at 150 km/h")
+    forces = run.result.contact_forces[0]
+    assert forces.min() <= 0
+    page.get_by_text("LOSS OF CONTACT").wait_for()
+    page.get_by_role("button", name="Pause").click()
+    wait_for(lambda: not session.playback.playing, what="pause")
+    k, axle = np.unravel_index(np.argmin(forces), forces.shape)
+    session.playback.seek(float(run.result.time[k]))
+    wait_for(lambda: session.view.lost[axle], what="the lost wheel to be flagged")
+    from explorer.scene_view import LOST_COLOUR, WHEEL_COLOUR
+
+    left, right = session.view.wheels[axle]
+    assert tuple(left.color) == LOST_COLOUR and tuple(right.color) == LOST_COLOUR
+    lost_now = forces[k] <= 0
+    for i, (l, r) in enumerate(session.view.wheels):
+        assert tuple(l.color) == (LOST_COLOUR if lost_now[i] else WHEEL_COLOUR)
+    page.get_by_label("Follow truck").check()        # the camera comes to the truck: the red wheel is in view
+    time.sleep(2.0)
+    pixels = screenshot_pixels(page)[:, :1000]
+    red = (pixels[..., 0] > 180) & (pixels[..., 1] < 80) & (pixels[..., 2] < 80)
+    assert red.sum() > 30, "no red wheel in the screenshot"
+    camera = session.client.camera
+    assert abs(camera.look_at[0] - session.last_pose.wheel_centre[:, 0].mean()) < 1.0
+    page.get_by_label("Follow truck").uncheck()
+    page.get_by_role("button", name="Play").click()
+
+
+def test_speed_sweep_and_load_the_critical_run(tab):
+    page, session = tab
+    choose(page, "Roughness", "B")
+    wait_run(session, lambda s: s.road == "B", "the class B run")
+    for label, value in (("From [km/h]", "60"), ("To [km/h]", "100"), ("Step [km/h]", "20"), ("Profiles", "3")):
+        field = page.get_by_label(label)
+        field.fill(value)
+        field.press("Enter")
+    wait_for(lambda: session.panels.sweep_from.value == 60 and session.panels.sweep_profiles.value == 3,
+             what="the sweep fields")
+    page.get_by_role("button", name="Run sweep").click()
+    wait_for(lambda: session.sweep is not None, what="the sweep")
+    sweep = session.sweep
+    np.testing.assert_allclose(sweep.speeds_kmh, [60.0, 80.0, 100.0])
+    assert sweep.n_profiles == 3 and session.panels.sweep_progress.value == 100.0
+    page.get_by_text("Critical").wait_for()
+    page.get_by_text("Mean factor vs speed").wait_for()
+    name, crit = session.critical()
+    assert crit.mean == max(sweep.mean(n).max() for n in sweep.factor_names)
+    page.get_by_role("button", name="Load critical-speed run").click()
+    run = wait_run(session, lambda s: s.speed_kmh == crit.speed_kmh and s.profile == crit.worst_profile,
+                   "the critical-speed run")
+    assert run.factors.values[name][0] == pytest.approx(sweep.values[name][crit.index, crit.worst_profile],
+                                                        rel=1e-9)
