@@ -75,9 +75,12 @@ class ClientSession:
         return generation
 
     def close(self) -> None:
+        """Stop the session's threads (waits for the streaming thread to leave its loop)."""
         self._closed = True
         self._sweep_generation += 1
         self.simulator.stop()
+        if threading.current_thread() is not self._thread:
+            self._thread.join(timeout=2.0)
 
     # -- callbacks --------------------------------------------------------------
     def _reject(self, message: str) -> None:
@@ -309,10 +312,10 @@ class ClientSession:
                     if key != shown_key:
                         with self.client.atomic():
                             self.last_pose = self.view.frame(k)
-                            if self.panels.follow.value:
-                                self._follow(self.last_pose)
                         shown_key = key
                         self.frames.tick()
+                    if self.panels.follow.value:    # also while paused: the camera stays on the truck
+                        self._follow(self.last_pose)
                     if now >= next_slow:
                         next_slow = now + 1.0 / SLOW_RATE
                         self.panels.update_markers(t)

@@ -21,6 +21,7 @@ WHEEL_COLOUR = (38, 38, 40)
 LOST_COLOUR = (235, 25, 25)
 BODY_COLOURS = ((222, 142, 40), (60, 130, 200), (120, 170, 90))
 SPRING_COLOUR = (20, 20, 20)
+MARKER_COLOUR = (25, 90, 200)
 
 
 class SceneView:
@@ -80,7 +81,7 @@ class SceneView:
                                                       anchor="bottom-center", font_screen_scale=1.3)))
             tick = np.array([[[x, -geo.DECK_WIDTH / 2 - 0.05, -geo.ROAD_LAYER - geo.DECK_DEPTH],
                               [x, -geo.DECK_WIDTH / 2 - 0.05, 1.1]]])
-            self._add(s.add_line_segments(f"/vbi/bridge/tick/{name}", tick, (200, 30, 30), thickness=0.06))
+            self._add(s.add_line_segments(f"/vbi/bridge/tick/{name}", tick, MARKER_COLOUR, thickness=0.06))
         n_nodes = model.n_nodes
         self.deck = self._add(s.add_mesh_simple(
             "/vbi/bridge/deck", geo.deck_vertices(model.x_nodes, np.zeros(n_nodes), scale),

@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 
 from engine.scenario import KMH, run_scenario
+from explorer import scene as geo
 
 CHROMIUM = os.environ.get("VBI_CHROMIUM", "/usr/bin/chromium")
 SCREENSHOT = Path(__file__).resolve().parent.parent / "docs" / "explorer.png"
@@ -115,6 +116,13 @@ def slider(page, index: int):
     return page.get_by_role("slider").nth(index)
 
 
+def expand_sweep(page) -> None:
+    """Open the (collapsed) speed-sweep folder."""
+    if not page.get_by_role("button", name="Run sweep").is_visible():
+        page.get_by_text("Speed sweep").click()
+    page.get_by_role("button", name="Run sweep").wait_for()
+
+
 def project(camera, point) -> tuple[float, float]:
     """Pixel (x, y) of a world point in the client's canvas (pinhole camera of the viewer)."""
     position, target = np.asarray(camera.position), np.asarray(camera.look_at)
@@ -144,8 +152,7 @@ CONTROLS = ["Speed [km/h]", "Roughness", "Bump height [cm]", "Span layout", "Cus
 
 def test_page_loads_renders_the_deck_and_shows_every_control(tab):
     page, session = tab
-    page.get_by_text("Speed sweep").click()           # expand the (collapsed) sweep panel
-    page.get_by_text("Run sweep").wait_for()
+    expand_sweep(page)
     text = page.inner_text("body")
     for label in CONTROLS + ["C1 (sagging", "B1 (hogging", "C2 (sagging", "Contact force per axle",
                              "Factors:", "SDAF1", "HDAF", "Max sagging", "Max hogging", "Min contact force"]:
@@ -306,12 +313,18 @@ def test_loss_of_contact_is_highlighted(tab):
     for i, (l, r) in enumerate(session.view.wheels):
         assert tuple(l.color) == (LOST_COLOUR if lost_now[i] else WHEEL_COLOUR)
     page.get_by_label("Follow truck").check()        # the camera comes to the truck: the red wheel is in view
-    time.sleep(2.0)
-    pixels = screenshot_pixels(page)[:, :1000]
-    red = (pixels[..., 0] > 180) & (pixels[..., 1] < 80) & (pixels[..., 2] < 80)
-    assert red.sum() > 30, "no red wheel in the screenshot"
     camera = session.client.camera
-    assert abs(camera.look_at[0] - session.last_pose.wheel_centre[:, 0].mean()) < 1.0
+    wait_for(lambda: abs(camera.look_at[0] - session.last_pose.wheel_centre[:, 0].mean()) < 1.0,
+             what="the camera to follow the truck")
+    time.sleep(2.0)
+    pixels = screenshot_pixels(page)
+    scale_px = pixels.shape[1] / camera.image_width
+    centre = session.last_pose.wheel_centre[axle]
+    u, v = project(camera, (centre[0], -geo.TRACK / 2 - geo.WHEEL_WIDTH / 2, centre[2]))
+    u, v = int(u * scale_px), int(v * scale_px)
+    patch = pixels[v - 8:v + 9, u - 8:u + 9]
+    red = (patch[..., 0] > 150) & (patch[..., 1] < 90) & (patch[..., 2] < 90)
+    assert red.sum() > 20, f"the wheel at pixel ({u}, {v}) is not red"
     page.get_by_label("Follow truck").uncheck()
     page.get_by_role("button", name="Play").click()
 
@@ -320,6 +333,7 @@ def test_speed_sweep_and_load_the_critical_run(tab):
     page, session = tab
     choose(page, "Roughness", "B")
     wait_run(session, lambda s: s.road == "B", "the class B run")
+    expand_sweep(page)
     for label, value in (("From [km/h]", "60"), ("To [km/h]", "100"), ("Step [km/h]", "20"), ("Profiles", "3")):
         field = page.get_by_label(label)
         field.fill(value)
