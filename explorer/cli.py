@@ -88,6 +88,8 @@ def build_parser() -> argparse.ArgumentParser:
     bench = sub.add_parser("bench", help="measure the engine's speed")
     bench.add_argument("--json", action="store_true", help="print one JSON object")
     bench.add_argument("--repeat", default="7", help="repetitions per case, median reported (default %(default)s)")
+    bench.add_argument("--explorer", action="store_true",
+                       help="also time the explorer: control change to new run, frame rate with 5 clients")
 
     explore = sub.add_parser("explore", help="interactive 3D explorer in the browser (viser)")
     explore.add_argument("--host", default="127.0.0.1", help="address to bind (default %(default)s)")
@@ -181,7 +183,13 @@ def cmd_bench(args: argparse.Namespace) -> int:
     if repeat < 1:
         raise InputError(f"repeat: must be >= 1, got {args.repeat!r}")
     results = bench.run_benchmarks(repeat)
-    print(json.dumps(results, indent=2) if args.json else bench.format_text(results))
+    text = bench.format_text(results)
+    if args.explorer:
+        from . import bench_explorer
+
+        results["explorer"] = bench_explorer.run_explorer_benchmarks(repeat)
+        text += "\n" + bench_explorer.format_text(results["explorer"])
+    print(json.dumps(results, indent=2) if args.json else text)
     return 0
 
 

@@ -28,8 +28,8 @@ MAX_SWEEP_SPEEDS = 60
 
 
 def _run_key(run: ScenarioRun) -> tuple:
-    return (run.model.bridge.spans, run.scenario.vehicle.name, len(geo.display_grid(float(run.road.x[0]), 0.0)),
-            len(geo.display_grid(run.model.length, float(run.road.x[-1]))))
+    """Runs with the same key share the scene's meshes (only vertices and poses change)."""
+    return (run.model.bridge.spans, run.scenario.vehicle.name, run.scenario.approach)
 
 
 class ClientSession:
@@ -55,6 +55,7 @@ class ClientSession:
         self._sweep_generation = 0
         self._closed = False
         self._scale_dirty = False
+        self._wake = threading.Event()
         self._wire()
         self.request()
         self._thread = threading.Thread(target=self._stream, name=f"vbi-stream-{client.client_id}", daemon=True)
@@ -164,6 +165,7 @@ class ClientSession:
     def _on_ready(self, run: ScenarioRun, settings: ss.Settings, generation: int) -> None:
         with self.lock:
             self._pending = (run, settings)
+        self._wake.set()      # swap it in now, not at the next frame
 
     def _on_error(self, message: str, generation: int) -> None:
         self._reject(message)
@@ -332,4 +334,5 @@ class ClientSession:
             if delay < -period:           # fell behind: do not try to catch up in a burst
                 next_frame = time.perf_counter()
                 delay = 0.0
-            time.sleep(max(delay, 0.001))
+            if self._wake.wait(max(delay, 0.001)):
+                self._wake.clear()

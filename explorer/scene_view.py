@@ -24,6 +24,15 @@ SPRING_COLOUR = (20, 20, 20)
 MARKER_COLOUR = (25, 90, 200)
 
 
+def road_grids(run: ScenarioRun) -> dict[str, np.ndarray]:
+    """x (m) of the road strips: approach, deck and exit; fixed by the layout, vehicle and approach
+    (not by the speed), so a new run of the same layout reuses the scene's meshes."""
+    length, vehicle = run.model.length, run.scenario.vehicle
+    return {"approach": geo.display_grid(-run.scenario.approach - vehicle.length, 0.0),
+            "deck": geo.display_grid(0.0, length),
+            "exit": geo.display_grid(length, length + vehicle.length + 2.0)}
+
+
 class SceneView:
     """Scene nodes of one session under the root ``/vbi``."""
 
@@ -61,7 +70,7 @@ class SceneView:
         model, road, vehicle = run.model, run.road, run.scenario.vehicle
         s = self.scene
         length = model.length
-        x0, x1 = float(road.x[0]), float(road.x[-1])
+        x0, x1 = -run.scenario.approach - vehicle.length, length + vehicle.length + 2.0
         ground = trimesh.creation.box(extents=(x1 - x0 + 80, 160, 0.2))
         self._add(s.add_mesh_simple("/vbi/ground", ground.vertices, ground.faces, color=GROUND_COLOUR,
                                     position=(0.5 * (x0 + x1), 0.0, geo.GROUND_Z - 0.1)))
@@ -86,8 +95,7 @@ class SceneView:
         self.deck = self._add(s.add_mesh_simple(
             "/vbi/bridge/deck", geo.deck_vertices(model.x_nodes, np.zeros(n_nodes), scale),
             geo.deck_faces(n_nodes), color=DECK_COLOUR, flat_shading=True, side="double"))
-        self.grid = {"approach": geo.display_grid(x0, 0.0), "deck": geo.display_grid(0.0, length),
-                     "exit": geo.display_grid(length, x1)}
+        self.grid = road_grids(run)
         self.roads = {}
         for name, x in self.grid.items():
             z = geo.surface_height(x, road.x, road.heights[0], model.x_nodes, np.zeros(n_nodes), scale)

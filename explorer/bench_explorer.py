@@ -1,0 +1,117 @@
+"""``vbi bench --explorer``: responsiveness of the explorer server.
+
+* *control change → new run ready*: the time from a session receiving a new speed (what a
+  slider move delivers to the server) to the new run being swapped into that session's scene
+  (simulation, scene rebuild, plots and readouts queued), while all clients are streaming;
+* *frame rate*: scene frames per second streamed by each session with ``clients`` connected.
+
+The clients are in-process websocket clients speaking viser's protocol that receive (and
+discard) every message, so the server does all of its real work — scene updates, message
+serialisation and compression, sending — without browsers (a browser's rendering is not the
+server's cost, and headless chromium would take the two cores from the server).
+"""
+
+from __future__ import annotations
+
+import socket
+import statistics
+import threading
+import time
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _drain(url: str, stop: threading.Event, received: list) -> None:
+    import viser
+    from websockets.exceptions import ConnectionClosed
+    from websockets.sync.client import connect
+
+    import msgspec
+
+    hello = msgspec.msgpack.encode({   # viser counts a client as connected at its first camera message
+        "type": "ViewerCameraMessage", "wxyz": (1.0, 0.0, 0.0, 0.0), "position": (0.0, -40.0, 10.0), "fov": 1.3,
+        "near": 0.01, "far": 1000.0, "image_height": 720, "image_width": 1200, "look_at": (15.0, 0.0, 0.0),
+        "up_direction": (0.0, 0.0, 1.0)})
+    with connect(url, subprotocols=[f"viser-v{viser.__version__}"], max_size=None, open_timeout=30) as ws:
+        ws.send(hello)
+        while not stop.is_set():
+            try:
+                message = ws.recv(timeout=0.5)
+            except TimeoutError:
+                continue
+            except ConnectionClosed:
+                return
+            received[0] += len(message)
+
+
+def _wait(condition, timeout: float = 60.0, app=None) -> None:
+    end = time.monotonic() + timeout
+    while not condition():
+        if time.monotonic() > end:
+            status = [s.panels.status.content for s in app.sessions.values()] if app else []
+            raise TimeoutError(f"explorer benchmark: the server did not respond in time {status}")
+        time.sleep(0.002)
+
+
+def run_explorer_benchmarks(repeat: int = 7, clients: int = 5, seconds: float = 5.0) -> dict:
+    """Run the explorer cases; returns a JSON-ready dict (times in s, rates in frames/s)."""
+    from .app import ExplorerApp
+
+    app = ExplorerApp(port=_free_port())
+    stop = threading.Event()
+    received = [[0] for _ in range(clients)]
+    threads = [threading.Thread(target=_drain, args=(app.url.replace("http", "ws"), stop, received[i]), daemon=True)
+               for i in range(clients)]
+    try:
+        for thread in threads:
+            thread.start()
+        _wait(lambda: len(app.sessions) == clients and all(s.run is not None for s in app.sessions.values()), app=app)
+        sessions = list(app.sessions.values())
+        time.sleep(1.0)   # every stream running
+        latencies = []
+        session = sessions[0]
+        for i in range(repeat + 1):
+            speed = 81.0 + i
+            start = time.perf_counter()
+            session.request(speed_kmh=speed)
+            _wait(lambda: session.run_settings.speed_kmh == speed)
+            latencies.append(time.perf_counter() - start)
+        latencies = latencies[1:]   # the first one warms up
+        counts = [s.frames.count for s in sessions]
+        sent = [r[0] for r in received]
+        start = time.perf_counter()
+        time.sleep(seconds)
+        elapsed = time.perf_counter() - start
+        fps = [(s.frames.count - c) / elapsed for s, c in zip(sessions, counts)]
+        mbytes = [(r[0] - b) / elapsed / 1e6 for r, b in zip(received, sent)]
+        case = session.run_settings
+    finally:
+        stop.set()
+        app.stop()
+        for thread in threads:
+            thread.join(timeout=5)
+    return {
+        "case": {"bridge_spans_m": list(case.spans), "vehicle": case.vehicle, "road": case.road,
+                 "clients": clients, "seconds": seconds},
+        "control_to_run_ready": {"median_s": statistics.median(latencies), "max_s": max(latencies),
+                                 "repeat": repeat, "target_s": 0.150},
+        "frame_rate": {"per_client_fps": fps, "min_fps": min(fps), "target_fps": 30.0,
+                       "per_client_mb_per_s": mbytes},
+    }
+
+
+def format_text(results: dict) -> str:
+    c, lat, fr = results["case"], results["control_to_run_ready"], results["frame_rate"]
+    return "\n".join([
+        f"explorer: {c['vehicle']} on spans {'+'.join(f'{s:g}' for s in c['bridge_spans_m'])} m, road {c['road']}, "
+        f"{c['clients']} clients streaming",
+        f"  control change -> new run ready: median {lat['median_s'] * 1e3:6.1f} ms  (max {lat['max_s'] * 1e3:.1f} ms, "
+        f"target <= {lat['target_s'] * 1e3:.0f} ms)",
+        f"  frame rate per client: min {fr['min_fps']:.1f} fps  (all: "
+        f"{', '.join(f'{f:.1f}' for f in fr['per_client_fps'])}; target >= {fr['target_fps']:.0f} fps; "
+        f"{statistics.mean(fr['per_client_mb_per_s']):.2f} MB/s each)",
+    ])
