@@ -11,6 +11,7 @@ import threading
 import time
 
 import numpy as np
+import viser
 
 from engine.errors import InputError
 from engine.presets import load_bridge
@@ -56,6 +57,9 @@ class ClientSession:
         self._closed = False
         self._scale_dirty = False
         self._wake = threading.Event()
+        with self.panels.recording:   # the "Save recording" button (rerun) goes here
+            client.gui.add_markdown(f"Recordings are saved to `{output_dir}`." if output_dir else
+                                    "No output folder configured.")
         self._wire()
         self.request()
         self._thread = threading.Thread(target=self._stream, name=f"vbi-stream-{client.client_id}", daemon=True)
@@ -123,11 +127,13 @@ class ClientSession:
         def _(event) -> None:
             self.playback.playing = not self.playback.playing
             p.play.label = "Pause" if self.playback.playing else "Play"
+            p.play.icon = viser.Icon.PLAYER_PAUSE if self.playback.playing else viser.Icon.PLAYER_PLAY
 
         @p.restart.on_click
         def _(event) -> None:
             self.playback.restart()
             p.play.label = "Pause"
+            p.play.icon = viser.Icon.PLAYER_PAUSE
 
         @p.sweep_run.on_click
         def _(event) -> None:
@@ -279,10 +285,10 @@ class ClientSession:
         p._idx, p._run = idx, run
 
     def _home_camera(self, run: ScenarioRun) -> None:
-        mid = run.model.length / 2
+        length = run.model.length
         self.client.camera.up_direction = (0.0, 0.0, 1.0)
-        self.client.camera.position = (mid - 12.0, -38.0 - 0.4 * run.model.length, 11.0)
-        self.client.camera.look_at = (mid, 0.0, -1.0)
+        self.client.camera.position = (0.3 * length - 6.0, -16.0 - 0.5 * length, 6.0)
+        self.client.camera.look_at = (0.75 * length, 0.0, -1.5)   # the panel covers the right of the view
 
     def _follow(self, pose: geo.TruckPose) -> None:
         x = float(pose.wheel_centre[:, 0].mean())

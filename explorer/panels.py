@@ -102,7 +102,7 @@ class Panels:
             self.status = gui.add_markdown("")
         with gui.add_folder("View"):
             self.deck_scale = gui.add_slider("Deflection exaggeration ×", min=DECK_EXAGGERATION[0],
-                                             max=DECK_EXAGGERATION[1], step=1, initial_value=500)
+                                             max=DECK_EXAGGERATION[1], step=1, initial_value=1000)
             self.road_scale = gui.add_slider("Road exaggeration ×", min=ROAD_EXAGGERATION[0],
                                              max=ROAD_EXAGGERATION[1], step=1, initial_value=10,
                                              hint="road heights and suspension strokes; tyres are at true scale")

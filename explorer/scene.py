@@ -49,7 +49,7 @@ DISPLAY_STEP = 0.1        # m, spacing of the road strip's cross-sections
 class VerticalScale:
     """Exaggeration factors (dimensionless, ≥ 1) of deck deflections and road heights."""
 
-    deck: float = 500.0
+    deck: float = 1000.0
     road: float = 10.0
 
 

@@ -77,7 +77,7 @@ def app():
 def open_tab(browser, app):
     """A new browser context on the explorer; returns (context, page, its server-side session)."""
     before = set(app.sessions)
-    context = browser.new_context(viewport={"width": 1200, "height": 720})
+    context = browser.new_context(viewport={"width": 1100, "height": 680})
     page = context.new_page()
     page.set_default_timeout(TIMEOUT * 1000)
     page.goto(app.url, wait_until="domcontentloaded")
@@ -182,6 +182,9 @@ def test_readme_screenshot(tab):
     page.get_by_role("button", name="Pause").click()
     wait_for(lambda: not session.playback.playing, what="pause")
     session.playback.seek(float(res.time[k]))
+    close = page.locator(".mantine-Notification-closeButton")   # viser's "software WebGL" notice
+    if close.count():
+        close.first.click()
     time.sleep(1.5)
     SCREENSHOT.parent.mkdir(exist_ok=True)
     tmp = SCREENSHOT.with_suffix(".tmp.png")
@@ -194,6 +197,11 @@ def test_readme_screenshot(tab):
     wait_for(lambda: session.playback.playing, what="play")
     page.get_by_role("button", name="Restart").click()
     wait_for(lambda: session.playback.t < 1.0, what="restart")
+    assert session.playback.playing
+    # the following tests drive controls: pause this tab so that the (software-rendered) browser
+    # is not busy drawing 40 frames a second; a new run is still drawn when it is swapped in
+    page.get_by_role("button", name="Pause").click()
+    wait_for(lambda: not session.playback.playing, what="pause")
 
 
 def test_speed_slider_resimulates_at_the_new_speed(tab):
@@ -300,7 +308,8 @@ def test_loss_of_contact_is_highlighted(tab):
     forces = run.result.contact_forces[0]
     assert forces.min() <= 0
     page.get_by_text("LOSS OF CONTACT").wait_for()
-    page.get_by_role("button", name="Pause").click()
+    if session.playback.playing:
+        page.get_by_role("button", name="Pause").click()
     wait_for(lambda: not session.playback.playing, what="pause")
     k, axle = np.unravel_index(np.argmin(forces), forces.shape)
     session.playback.seek(float(run.result.time[k]))
@@ -326,7 +335,6 @@ def test_loss_of_contact_is_highlighted(tab):
     red = (patch[..., 0] > 150) & (patch[..., 1] < 90) & (patch[..., 2] < 90)
     assert red.sum() > 20, f"the wheel at pixel ({u}, {v}) is not red"
     page.get_by_label("Follow truck").uncheck()
-    page.get_by_role("button", name="Play").click()
 
 
 def test_speed_sweep_and_load_the_critical_run(tab):
@@ -345,7 +353,7 @@ def test_speed_sweep_and_load_the_critical_run(tab):
     sweep = session.sweep
     np.testing.assert_allclose(sweep.speeds_kmh, [60.0, 80.0, 100.0])
     assert sweep.n_profiles == 3 and session.panels.sweep_progress.value == 100.0
-    page.get_by_text("Critical").wait_for()
+    page.get_by_text("Critical", exact=True).wait_for()
     page.get_by_text("Mean factor vs speed").wait_for()
     name, crit = session.critical()
     assert crit.mean == max(sweep.mean(n).max() for n in sweep.factor_names)
