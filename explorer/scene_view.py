@@ -58,7 +58,7 @@ class SceneView:
         return handle
 
     def clear(self) -> None:
-        for handle in self._handles:
+        for handle in reversed(self._handles):   # children before their parents
             handle.remove()
         self._handles, self.piers, self.markers, self.wheels, self.bodies = [], [], [], [], []
         self.blocks, self.axle_rods = [], []
@@ -109,13 +109,13 @@ class SceneView:
         wheel = geo.wheel_mesh()
         rod = trimesh.creation.cylinder(radius=0.07, height=geo.TRACK, sections=10)
         rod.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [1, 0, 0]))
-        for i in range(vehicle.n_axles):
-            pair = tuple(self._add(s.add_mesh_simple(f"/vbi/truck/wheel/{i}/{side}", wheel.vertices, wheel.faces,
-                                                     color=WHEEL_COLOUR))
-                         for side in ("left", "right"))
+        for i in range(vehicle.n_axles):   # one frame per axle moves its two wheels and its rod together
+            self.axle_rods.append(self._add(s.add_frame(f"/vbi/truck/axle/{i}", show_axes=False)))
+            pair = tuple(self._add(s.add_mesh_simple(f"/vbi/truck/axle/{i}/wheel_{side}", wheel.vertices,
+                                                     wheel.faces, color=WHEEL_COLOUR, position=(0.0, y, 0.0)))
+                         for side, y in (("left", geo.TRACK / 2), ("right", -geo.TRACK / 2)))
             self.wheels.append(pair)
-            self.axle_rods.append(self._add(s.add_mesh_simple(f"/vbi/truck/axle/{i}", rod.vertices, rod.faces,
-                                                              color=(90, 90, 90))))
+            self._add(s.add_mesh_simple(f"/vbi/truck/axle/{i}/rod", rod.vertices, rod.faces, color=(90, 90, 90)))
         for b, (front, rear) in enumerate(geo.body_extents(vehicle)):
             box = geo.body_mesh(rear - front)
             self.bodies.append(self._add(s.add_mesh_simple(f"/vbi/truck/body/{b}", box.vertices, box.faces,
@@ -158,12 +158,9 @@ class SceneView:
         pose = geo.truck_pose(vehicle, axle_x, surface, res.contact_forces[0, k], res.vehicle_displacements[0, k],
                               scale)
         for i, (left, right) in enumerate(self.wheels):
-            centre = pose.wheel_centre[i]
-            squash = (1.0, 1.0, float(pose.wheel_squash[i]))
-            for handle, side in ((left, 1.0), (right, -1.0)):
-                handle.position = (centre[0], side * geo.TRACK / 2, centre[2])
-                handle.scale = squash
-            self.axle_rods[i].position = tuple(centre)
+            axle = self.axle_rods[i]
+            axle.position = tuple(pose.wheel_centre[i])
+            axle.scale = (1.0, 1.0, float(pose.wheel_squash[i]))   # the tyre's true-scale compression
             if pose.lost_contact[i] != self.lost[i]:
                 colour = LOST_COLOUR if pose.lost_contact[i] else WHEEL_COLOUR
                 left.color = right.color = colour
