@@ -292,8 +292,8 @@ class ClientSession:
 
     def _follow(self, pose: geo.TruckPose) -> None:
         x = float(pose.wheel_centre[:, 0].mean())
-        self.client.camera.look_at = (x, 0.0, 0.5)
-        self.client.camera.position = (x - 9.0, -20.0, 6.0)
+        self.client.camera.look_at = (x + 4.0, 0.0, 0.5)      # truck left of the centre: the panel is on the right
+        self.client.camera.position = (x - 3.0, -16.0, 4.5)
 
     def _stream(self) -> None:
         period = 1.0 / FRAME_RATE

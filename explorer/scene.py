@@ -40,7 +40,7 @@ WHEEL_WIDTH = 0.35        # m
 TRACK = 2.0               # m, distance between the left and right wheels of an axle
 BODY_WIDTH = 2.5          # m
 BODY_HEIGHT = 1.6         # m
-SUSPENSION_LENGTH = 0.45  # m, from the hub to the body floor at static equilibrium
+SUSPENSION_LENGTH = 0.95  # m, from the hub to the body floor at rest (0.45 m above the wheel tops)
 ARROW_M_PER_N = 1.0 / 100e3   # m of arrow per N of tyre force (1 m per 100 kN)
 DISPLAY_STEP = 0.1        # m, spacing of the road strip's cross-sections
 
@@ -282,12 +282,13 @@ def spring_segments(pose: TruckPose, vehicle: Vehicle) -> np.ndarray:
 def arrow_segments(pose: TruckPose) -> tuple[np.ndarray, np.ndarray]:
     """Contact-force arrows: segments (n, 2, 3) m and their colours (n, 2, 3) uint8.
 
-    Each axle gets a vertical arrow beside its left wheel, tip at the contact point, pointing down
+    Each axle gets a vertical arrow beside its right wheel (the side the camera looks from, −y), tip at
+    the contact point, pointing down
     (the tyre pushing on the road), length ``F·ARROW_M_PER_N``; a force ≤ 0 is drawn red,
     pointing up.
     """
     segs, cols = [], []
-    y = TRACK / 2 + WHEEL_WIDTH / 2 + 0.45
+    y = -(TRACK / 2 + WHEEL_WIDTH / 2 + 0.45)
     for i, force in enumerate(pose.forces):
         tip = pose.contact[i] + np.array([0.0, y, 0.0])
         length = max(abs(force) * ARROW_M_PER_N, 0.05)
