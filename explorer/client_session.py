@@ -26,6 +26,7 @@ from .scene_view import SceneView
 FRAME_RATE = 40.0        # frames per second streamed to the browser
 SLOW_RATE = 8.0          # per second: plot markers, time slider, clock text
 MAX_SWEEP_SPEEDS = 60
+FOLLOW_AHEAD_M = 4.0     # the follow camera looks this far ahead of the truck (the panel covers the right)
 
 
 def _run_key(run: ScenarioRun) -> tuple:
@@ -292,7 +293,7 @@ class ClientSession:
 
     def _follow(self, pose: geo.TruckPose) -> None:
         x = float(pose.wheel_centre[:, 0].mean())
-        self.client.camera.look_at = (x + 4.0, 0.0, 0.5)      # truck left of the centre: the panel is on the right
+        self.client.camera.look_at = (x + FOLLOW_AHEAD_M, 0.0, 0.5)
         self.client.camera.position = (x - 3.0, -16.0, 4.5)
 
     def _stream(self) -> None:

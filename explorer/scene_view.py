@@ -48,6 +48,7 @@ class SceneView:
         self.blocks: list = []
         self.axle_rods: list = []
         self.lost: np.ndarray = np.zeros(0, dtype=bool)
+        self.step = -1          # time step shown
 
     # -- building ---------------------------------------------------------------
     def _add(self, handle):
@@ -165,6 +166,7 @@ class SceneView:
                 colour = LOST_COLOUR if pose.lost_contact[i] else WHEEL_COLOUR
                 left.color = right.color = colour
         self.lost = pose.lost_contact.copy()
+        self.step = k
         for b, handle in enumerate(self.bodies):
             handle.position = tuple(pose.body_centre[b])
             handle.wxyz = geo.pitch_quaternion(pose.body_pitch[b])

@@ -313,7 +313,8 @@ def test_loss_of_contact_is_highlighted(tab):
     wait_for(lambda: not session.playback.playing, what="pause")
     k, axle = np.unravel_index(np.argmin(forces), forces.shape)
     session.playback.seek(float(run.result.time[k]))
-    wait_for(lambda: session.view.lost[axle], what="the lost wheel to be flagged")
+    wait_for(lambda: session.view.run is run and session.view.step == k, what="the step of the minimum force")
+    assert session.view.lost[axle]
     from explorer.scene_view import LOST_COLOUR, WHEEL_COLOUR
 
     left, right = session.view.wheels[axle]
@@ -323,7 +324,9 @@ def test_loss_of_contact_is_highlighted(tab):
         assert tuple(l.color) == (LOST_COLOUR if lost_now[i] else WHEEL_COLOUR)
     page.get_by_label("Follow truck").check()        # the camera comes to the truck: the red wheel is in view
     camera = session.client.camera
-    wait_for(lambda: abs(camera.look_at[0] - session.last_pose.wheel_centre[:, 0].mean()) < 1.0,
+    from explorer.client_session import FOLLOW_AHEAD_M
+
+    wait_for(lambda: abs(camera.look_at[0] - FOLLOW_AHEAD_M - session.last_pose.wheel_centre[:, 0].mean()) < 1e-6,
              what="the camera to follow the truck")
     time.sleep(2.0)
     pixels = screenshot_pixels(page)
