@@ -238,10 +238,24 @@ class ClientSession:
         _, crit = self.critical()
         profile = crit.worst_profile if self.sweep_settings.road not in ("bump", "smooth") else 0
         base = self.sweep_settings.replace(speed_kmh=float(crit.speed_kmh), profile=profile)
-        self.settings = base
         generation = self.simulator.request(base)
-        self.panels.speed.value = float(round(crit.speed_kmh))
+        self.settings = base
+        self.sync_controls(base)
         return generation
+
+    def sync_controls(self, settings: ss.Settings) -> None:
+        """Show ``settings`` in the controls (programmatic values: they trigger no re-simulation)."""
+        p = self.panels
+        p.speed.value = float(settings.speed_kmh)
+        p.road.value = settings.road
+        p.bump.value = settings.bump_height * 100.0
+        p.vehicle.value = settings.vehicle
+        p.seed.value = settings.seed
+        layout = next((name for name, preset in ss.LAYOUTS.items()
+                       if preset is not None and load_bridge(preset).spans == settings.spans), "custom")
+        if layout == "custom":
+            p.spans.value = ", ".join(f"{s:g}" for s in settings.spans)
+        p.layout.value = layout
 
     # -- streaming --------------------------------------------------------------
     def _install(self, run: ScenarioRun, settings: ss.Settings) -> None:

@@ -365,3 +365,5 @@ def test_speed_sweep_and_load_the_critical_run(tab):
                    "the critical-speed run")
     assert run.factors.values[name][0] == pytest.approx(sweep.values[name][crit.index, crit.worst_profile],
                                                         rel=1e-9)
+    assert session.panels.speed.value == crit.speed_kmh          # the controls show the loaded run
+    wait_for(lambda: f"at {crit.speed_kmh:.0f} km/h" in readout(page), what="the critical run's readout")
