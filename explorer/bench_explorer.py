@@ -3,7 +3,8 @@
 * *control change → new run ready*: the time from a session receiving a new speed (what a
   slider move delivers to the server) to the new run being swapped into that session's scene
   (simulation, scene rebuild, plots and readouts queued), while all clients are streaming;
-* *frame rate*: scene frames per second streamed by each session with ``clients`` connected.
+* *frame rate*: scene frames per second streamed by each session with ``clients`` connected
+  (the crossings loop without their 1 s hold at the end, during which nothing moves).
 
 The clients are in-process websocket clients speaking viser's protocol that receive (and
 discard) every message, so the server does all of its real work — scene updates, message
@@ -81,6 +82,8 @@ def run_explorer_benchmarks(repeat: int = 7, clients: int = 5, seconds: float = 
             _wait(lambda: session.run_settings.speed_kmh == speed)
             latencies.append(time.perf_counter() - start)
         latencies = latencies[1:]   # the first one warms up
+        for s in sessions:   # count streaming, not the 1 s pause at the end of each crossing
+            s.playback.hold_s = 0.0
         counts = [s.frames.count for s in sessions]
         sent = [r[0] for r in received]
         start = time.perf_counter()
