@@ -1,4 +1,5 @@
-"""The ``vbi`` command line: ``vbi info``, ``vbi run``, ``vbi sweep``, ``vbi study``, ``vbi bench``.
+"""The ``vbi`` command line: ``vbi info``, ``vbi run``, ``vbi sweep``, ``vbi study``, ``vbi bench``,
+``vbi explore``.
 
 Bad input prints one line ``vbi: error: <field>: <problem>`` and exits with
 status 2 before anything is written.
@@ -97,6 +98,13 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--workers", default="1", help="with --study: local worker processes (default %(default)s)")
     bench.add_argument("--profiles", help="with --study: profiles per speed (default: the paper's 100)")
     bench.add_argument("--speeds", help="with --study: START:STOP:STEP km/h (default: the paper's 10:120:1.08)")
+    bench.add_argument("--explorer", action="store_true",
+                       help="also time the explorer: control change to new run, frame rate with 5 clients")
+
+    explore = sub.add_parser("explore", help="interactive 3D explorer in the browser (viser)")
+    explore.add_argument("--host", default="127.0.0.1", help="address to bind (default %(default)s)")
+    explore.add_argument("--port", default="8080", help="port (default %(default)s; the next free one if taken)")
+    explore.add_argument("--output-dir", default="./recordings", help="folder for saved recordings (default %(default)s)")
     return parser
 
 
@@ -203,7 +211,13 @@ def cmd_bench(args: argparse.Namespace) -> int:
     if repeat < 1:
         raise InputError(f"repeat: must be >= 1, got {args.repeat!r}")
     results = bench.run_benchmarks(repeat)
-    print(json.dumps(results, indent=2) if args.json else bench.format_text(results))
+    text = bench.format_text(results)
+    if args.explorer:
+        from . import bench_explorer
+
+        results["explorer"] = bench_explorer.run_explorer_benchmarks(repeat)
+        text += "\n" + bench_explorer.format_text(results["explorer"])
+    print(json.dumps(results, indent=2) if args.json else text)
     return 0
 
 
@@ -219,7 +233,17 @@ def cmd_study(args: argparse.Namespace) -> int:
     return studies.cmd_study(args)
 
 
-COMMANDS = {"info": cmd_info, "run": cmd_run, "sweep": cmd_sweep, "study": cmd_study, "bench": cmd_bench}
+def cmd_explore(args: argparse.Namespace) -> int:
+    from .app import serve
+
+    port = _int("port", args.port)
+    if not 1 <= port <= 65535:
+        raise InputError(f"port: must be in 1..65535, got {args.port!r}")
+    return serve(args.host, port, Path(args.output_dir))
+
+
+COMMANDS = {"info": cmd_info, "run": cmd_run, "sweep": cmd_sweep, "study": cmd_study, "bench": cmd_bench,
+            "explore": cmd_explore}
 
 
 def main(argv: list[str] | None = None) -> int:
