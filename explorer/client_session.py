@@ -58,9 +58,14 @@ class ClientSession:
         self._closed = False
         self._scale_dirty = False
         self._wake = threading.Event()
-        with self.panels.recording:   # the "Save recording" button (rerun) goes here
+        with self.panels.recording:
             client.gui.add_markdown(f"Recordings are saved to `{output_dir}`." if output_dir else
-                                    "No output folder configured.")
+                                    "No output folder configured (start with `--output-dir DIR`).")
+            self.save_button = client.gui.add_button("Save rerun recording", icon=viser.Icon.DEVICE_FLOPPY,
+                                                     disabled=output_dir is None,
+                                                     hint="write the run on screen to a .rrd file in the output folder")
+            self.saved_text = client.gui.add_markdown("")
+        self.saved: list = []                  # paths of the recordings this session saved
         self._wire()
         self.request()
         self._thread = threading.Thread(target=self._stream, name=f"vbi-stream-{client.client_id}", daemon=True)
@@ -70,6 +75,34 @@ class ClientSession:
     def current_run(self) -> ScenarioRun | None:
         """The :class:`ScenarioRun` shown now (``None`` before the first run is ready)."""
         return self.run
+
+    def save_recording(self):
+        """Write the run on screen to a new ``.rrd`` in the output folder; returns its path.
+
+        The file name is made here from the scenario (bridge, vehicle, road, speed, profile) and
+        the time, never chosen by the browser; an existing file is never overwritten.
+        """
+        from .recording import save_run_recording
+
+        run, settings = self.run, self.run_settings
+        if self.output_dir is None:
+            raise InputError("recording: the explorer was started without an output folder")
+        if run is None or settings is None:
+            raise InputError("recording: no run is shown yet")
+        road = settings.road if settings.road in ("smooth", "bump") else f"{settings.road}-seed{settings.seed}"
+        stem = (f"{run.model.bridge.name}_{run.scenario.vehicle.name}_{road}_p{settings.profile}_"
+                f"{settings.speed_kmh:g}kmh_{time.strftime('%Y%m%d-%H%M%S')}")
+        stem = "".join(c if c.isalnum() or c in "._+-" else "-" for c in stem)
+        folder = self.output_dir
+        folder.mkdir(parents=True, exist_ok=True)
+        path, k = folder / f"{stem}.rrd", 1
+        while path.exists():
+            k += 1
+            path = folder / f"{stem}_{k}.rrd"
+        note = None if settings.road in ("smooth", "bump") else f"profile {settings.profile} of seed {settings.seed}"
+        save_run_recording(run, path, note=note)
+        self.saved.append(path)
+        return path
 
     def request(self, **changes) -> int:
         """Queue a re-simulation with ``changes`` to the settings; raises :class:`InputError` if out of range."""
@@ -146,6 +179,19 @@ class ClientSession:
         @p.sweep_load.on_click
         def _(event) -> None:
             self.load_critical()
+
+        @self.save_button.on_click
+        def _(event) -> None:
+            if event.client is None:
+                return
+            self.save_button.disabled = True
+            try:
+                path = self.save_recording()
+                self.saved_text.content = f"Saved `{path.name}`"
+            except InputError as exc:
+                self._reject(str(exc))
+            finally:
+                self.save_button.disabled = self.output_dir is None
 
     def _layout(self, layout: str, spans_text: str) -> None:
         if layout not in ss.LAYOUTS:

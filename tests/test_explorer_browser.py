@@ -66,10 +66,10 @@ def browser():
 
 
 @pytest.fixture(scope="module")
-def app():
+def app(tmp_path_factory):
     from explorer.app import ExplorerApp
 
-    explorer = ExplorerApp(host="127.0.0.1", port=_free_port())
+    explorer = ExplorerApp(host="127.0.0.1", port=_free_port(), output_dir=tmp_path_factory.mktemp("recordings"))
     yield explorer
     explorer.stop()
 
@@ -174,9 +174,11 @@ def test_page_loads_renders_the_deck_and_shows_every_control(tab):
     assert np.abs(pixels.reshape(-1, 3) - background).sum(axis=1).max() > 100   # not a blank canvas
 
 
-def test_readme_screenshot(tab):
-    """Pause with the truck over the pier, turn on nothing else, and save the README's picture."""
+def test_readme_screenshot(tab, tmp_path):
+    """Pause with the truck over the pier, turn on nothing else, and take the README's picture
+    (written to docs/explorer.png only with VBI_UPDATE_SCREENSHOTS=1, so test runs leave the tree clean)."""
     page, session = tab
+    target = SCREENSHOT if os.environ.get("VBI_UPDATE_SCREENSHOTS") == "1" else tmp_path / SCREENSHOT.name
     res = session.run.result
     k = int(np.argmin(np.abs(res.axle_positions[:, 0] - 0.62 * session.run.model.length)))
     page.get_by_role("button", name="Pause").click()
@@ -186,10 +188,11 @@ def test_readme_screenshot(tab):
     if close.count():
         close.first.click()
     time.sleep(1.5)
-    SCREENSHOT.parent.mkdir(exist_ok=True)
-    tmp = SCREENSHOT.with_suffix(".tmp.png")
+    target.parent.mkdir(exist_ok=True)
+    tmp = target.with_suffix(".tmp.png")
     page.screenshot(path=str(tmp))
-    tmp.replace(SCREENSHOT)
+    tmp.replace(target)
+    assert screenshot_pixels(page).std() > 10        # a real picture, not a blank page
     frozen = session.playback.t
     time.sleep(0.3)
     assert session.playback.t == frozen
@@ -367,3 +370,25 @@ def test_speed_sweep_and_load_the_critical_run(tab):
                                                         rel=1e-9)
     assert session.panels.speed.value == crit.speed_kmh          # the controls show the loaded run
     wait_for(lambda: f"at {crit.speed_kmh:.0f} km/h" in readout(page), what="the critical run's readout")
+
+
+def test_save_rerun_recording_button(tab, app):
+    from rerun.chunk import RrdReader
+
+    page, session = tab
+    run = session.run
+    if not page.get_by_role("button", name="Save rerun recording").is_visible():
+        page.get_by_text("Recording", exact=True).click()
+    page.get_by_role("button", name="Save rerun recording").click()
+    (path,) = wait_for(lambda: list(session.saved), what="the recording to be saved")
+    assert path.parent == app.output_dir and path.suffix == ".rrd"
+    assert sorted(p.name for p in app.output_dir.iterdir()) == [path.name]      # no temporary file left
+    page.get_by_text(f"Saved {path.name}").wait_for()                           # the name is shown
+    # the file holds the run that was on screen
+    values = {}
+    for chunk in RrdReader(path).stream():
+        if chunk.entity_path == "/factors":
+            batch = chunk.to_record_batch()
+            values.update({n: batch.column(n).to_pylist()[0][0] for n in run.factors.values
+                           if n in batch.schema.names})
+    assert values == {n: pytest.approx(float(v[0]), rel=1e-12) for n, v in run.factors.values.items()}
