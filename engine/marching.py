@@ -211,6 +211,8 @@ def march(model: BridgeModel, vehicle: Vehicle, X: np.ndarray, g, f_axle: np.nda
     phi = model.modes
     free_coef = np.ones((4, nb))                     # x_f = load + D⁻¹(m·s + c_modal (c·s)), per mode
     free_coef[1:] = free_from_state
+    fused = n_p > 2   # x_f in one einsum pass for batches; multiply + reduce is cheaper for 1-2 profiles
+    products, coef = np.empty((4, nb, n_p)), free_coef[:, :, None]
     z_row = np.concatenate([[0.0], I.c_coef])[None, :]   # z_b = c·s, the same for every mode
     state_b = np.zeros((3, nb, n_p))
     work = np.empty((2, nb, n_p))
@@ -248,7 +250,10 @@ def march(model: BridgeModel, vehicle: Vehicle, X: np.ndarray, g, f_axle: np.nda
             slots[0, :3 * nv] = state_v
             slots[:n, 3 * nv + 2 * k:n_in] = w0 * f_block[:-1, dyn] + w1 * f_block[1:, dyn]
             for j in range(n):
-                np.einsum("cm,cmp->mp", free_coef, hb[j], out=work[0])       # x_f (one fused pass)
+                if fused:
+                    np.einsum("cm,cmp->mp", free_coef, hb[j], out=work[0])
+                else:
+                    np.add.reduce(np.multiply(coef, hb[j], out=products), axis=0, out=work[0])
                 np.matmul(z_row, hb_flat[j], out=work_z)
                 np.matmul(psi_next[j], work, out=slots[j, 3 * nv:3 * nv + 2 * k].reshape(2, k, n_p))
                 start = (j * rows + n_in) * n_p
