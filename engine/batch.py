@@ -11,7 +11,8 @@ scheme as :func:`engine.simulate.simulate`, to round-off, but
 :func:`speed_factors` adds what stays the same over a sweep — bridge model, static
 envelope, road profiles (their extent does not depend on the speed, see
 :func:`engine.simulate.path_extent`) — from a small per-process cache, so a
-sweep pays for them once per process.
+sweep or a study pays for them once per process, in whatever order its work
+units come.
 """
 
 from __future__ import annotations
@@ -32,18 +33,20 @@ from .vehicle import Vehicle
 
 
 def moment_envelope(model: BridgeModel, vehicle: Vehicle, speed: float, road: RoadProfile,
-                    approach: float, integrator: Integrator) -> tuple[np.ndarray, np.ndarray]:
+                    approach: float, integrator: Integrator,
+                    transposed: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Largest and smallest total moment (N·m, sagging positive) at every node over a crossing.
 
-    Same arguments as :func:`engine.simulate.simulate`; returns two (n_p, n_nodes) arrays,
-    equal to the extremes of ``simulate(...).moments`` over time (the bridge at rest gives 0).
+    Same arguments as :func:`engine.simulate.simulate` (``transposed``: see :func:`deck_loads`);
+    returns two (n_p, n_nodes) arrays, equal to the extremes of ``simulate(...).moments`` over
+    time (the bridge at rest gives 0).
     """
     _, front = crossing_grid(model.length, vehicle, speed, approach, integrator.dt)
     X = front[:, None] - vehicle.axle_offsets[None, :]
     first = first_coupled_step(model.length, X)
     entry = entry_state(vehicle, integrator, speed, road, X[:first + 1])
     X_deck = X[first:]
-    loads = deck_loads(vehicle, speed, road, X_deck)
+    loads = deck_loads(vehicle, speed, road, X_deck, transposed)
     to_m = model.moment_matrix @ model.modes
     n_p = road.n_profiles
     m_max = np.zeros((model.n_nodes, n_p))
@@ -56,17 +59,19 @@ def moment_envelope(model: BridgeModel, vehicle: Vehicle, speed: float, road: Ro
     return m_max.T.copy(), m_min.T.copy()
 
 
-def deck_loads(vehicle: Vehicle, speed: float, road: RoadProfile, X: np.ndarray):
+def deck_loads(vehicle: Vehicle, speed: float, road: RoadProfile, X: np.ndarray,
+               transposed: tuple[np.ndarray, np.ndarray] | None = None):
     """``loads(t0, t1)`` for :func:`engine.marching.march`: the road forces of steps ``t0 .. t1-1``.
 
     Returns ``(g, f_axle)``, each (t1 - t0, n_axles, n_p) in N: ``f_axle = K_t·r + C_t·ṙ`` on the
     axle DOFs and ``g = −P − f_axle`` on the deck (same arithmetic as the whole-crossing inputs
     of :func:`engine.simulate.simulate`), sampled block by block from ``X`` (n_t, n_axles) in m.
+    ``transposed``: the road's heights and slopes as (n_samples, n_p) C arrays, if already made.
     """
     n_axles = X.shape[1]
     index, weight = road.interpolation(X)
     weight = weight[:, None]
-    heights, slopes = _transposed(road)
+    heights, slopes = transposed if transposed is not None else _transposed(road)
     kt, ct = vehicle.tyre_stiffness[:, None], vehicle.tyre_damping[:, None]
     static = vehicle.static_loads[:, None]
 
@@ -86,8 +91,8 @@ def deck_loads(vehicle: Vehicle, speed: float, road: RoadProfile, X: np.ndarray)
 def _transposed(road: RoadProfile) -> tuple[np.ndarray, np.ndarray]:
     """Heights and slopes as (n_samples, n_p) C arrays (one profile column per sample row).
 
-    The last road's arrays are kept (a sweep reuses one road at every speed); the slot is
-    replaced as a whole, so concurrent callers never see another road's arrays.
+    The last road's arrays are kept (for direct callers; :func:`speed_factors` keeps its own);
+    the slot is replaced as a whole, so concurrent callers never see another road's arrays.
     """
     global _last_transposed
     cached = _last_transposed
@@ -111,9 +116,12 @@ def _static(bridge: Bridge, vehicle: Vehicle) -> StaticEnvelope:
     return static_envelope(_model(bridge), vehicle)
 
 
-@lru_cache(maxsize=2)
-def _road(roughness: str, seed: int, n_profiles: int, x_start: float, x_end: float) -> RoadProfile:
-    return iso8608_profiles(roughness, x_start, x_end, n_profiles=n_profiles, seed=seed)
+@lru_cache(maxsize=8)   # the roads of a whole study (about 50 MB each for 100 profiles)
+def _road(roughness: str, seed: int, n_profiles: int, x_start: float,
+          x_end: float) -> tuple[RoadProfile, tuple[np.ndarray, np.ndarray]]:
+    """The profiles and their transposed heights and slopes (work units of a study come interleaved)."""
+    road = iso8608_profiles(roughness, x_start, x_end, n_profiles=n_profiles, seed=seed)
+    return road, (np.ascontiguousarray(road.heights.T), np.ascontiguousarray(road.slopes.T))
 
 
 def speed_factors(bridge: Bridge, vehicle: Vehicle, roughness: str, speed: float, n_profiles: int,
@@ -128,8 +136,8 @@ def speed_factors(bridge: Bridge, vehicle: Vehicle, roughness: str, speed: float
     """
     model = _model(bridge)
     scheme = make_integrator(integrator, dt, theta)
-    road = _road(roughness, seed, n_profiles, *path_extent(model.length, vehicle, speed, approach, dt))
-    m_max, m_min = moment_envelope(model, vehicle, speed, road, approach, scheme)
+    road, transposed = _road(roughness, seed, n_profiles, *path_extent(model.length, vehicle, speed, approach, dt))
+    m_max, m_min = moment_envelope(model, vehicle, speed, road, approach, scheme, transposed)
     row = factor_values(model, m_max, m_min, _static(bridge, vehicle))
     check_finite_result("factors", *row.values())
     row["max_sagging_x"] = model.x_nodes[np.argmax(m_max, axis=1)]
