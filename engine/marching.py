@@ -211,7 +211,7 @@ def march(model: BridgeModel, vehicle: Vehicle, X: np.ndarray, g, f_axle: np.nda
     phi = model.modes
     free_coef = np.ones((4, nb))                     # x_f = load + D⁻¹(m·s + c_modal (c·s)), per mode
     free_coef[1:] = free_from_state
-    fused = n_p > 2   # x_f in one einsum pass for batches; multiply + reduce is cheaper for 1-2 profiles
+    fused = n_p > 2   # batches: x_f in one einsum pass (multiply + reduce is cheaper for 1-2 profiles)
     products, coef = np.empty((4, nb, n_p)), free_coef[:, :, None]
     z_row = np.concatenate([[0.0], I.c_coef])[None, :]   # z_b = c·s, the same for every mode
     state_b = np.zeros((3, nb, n_p))
@@ -220,6 +220,9 @@ def march(model: BridgeModel, vehicle: Vehicle, X: np.ndarray, g, f_axle: np.nda
     rows = n_in + k
     lift_v = np.zeros((3 * nv, n_in))                # s_v(j+1) = L1 s_v + L0 x_v
     lift_v[:, :3 * nv] = np.kron(I.L1, np.eye(nv))
+    if m:   # step map [λ; s_v(j+1)] = lam_to_map @ λ-map + map_const, with x_v = P_top − R·λ-map
+        lam_to_map = np.vstack([np.eye(k), -np.kron(I.L0[:, None], R)])
+        map_const = np.vstack([np.zeros((k, n_in)), np.kron(I.L0[:, None], P_top) + lift_v])
     index_all, value_all = model.load_vectors(X[first:])                # (n_t-first, a, 4)
     bridge_buffer = np.empty((block + 1, 4, nb, n_p))     # reused by every block (no fresh pages)
     for t0 in range(first, n_t - 1, block):
@@ -230,10 +233,16 @@ def march(model: BridgeModel, vehicle: Vehicle, X: np.ndarray, g, f_axle: np.nda
         psi = (value[:, :, None, :] @ corners)[:, :, 0]                  # (n+1, a, nb)
         g_block, f_block = loads(t0, t1 + 1)
         hb = bridge_buffer[:n + 1]
-        # free deck load at the θ-point, D⁻¹ (w0 ψ_jᵀ g_j + w1 ψ_{j+1}ᵀ g_{j+1}): one product per step
-        psi_pair = np.concatenate([psi[:-1], psi[1:]], axis=1).transpose(0, 2, 1) * inv_D[:, None]
-        g_pair = np.concatenate([w0 * g_block[:-1], w1 * g_block[1:]], axis=1)
-        np.matmul(psi_pair, g_pair, out=hb[:n, 0])
+        # free deck load at the θ-point, D⁻¹ (w0 ψ_jᵀ g_j + w1 ψ_{j+1}ᵀ g_{j+1})
+        if fused:   # batches: one product per step, no temporaries of the batch's size
+            psi_pair = np.concatenate([psi[:-1], psi[1:]], axis=1).transpose(0, 2, 1) * inv_D[:, None]
+            g_pair = np.concatenate([w0 * g_block[:-1], w1 * g_block[1:]], axis=1)
+            np.matmul(psi_pair, g_pair, out=hb[:n, 0])
+        else:       # one or two profiles: fewer operations (measured faster)
+            modal_load = psi.transpose(0, 2, 1) @ g_block                # (n+1, nb, n_p)
+            np.multiply(modal_load[:-1], w0, out=hb[:n, 0])
+            hb[:n, 0] += w1 * modal_load[1:]
+            hb[:n, 0] *= inv_D[:, None]
         hb[0, 1:] = state_b
         hb_flat = hb.reshape(n + 1, 4, nb * n_p)
         work_z = work[1].reshape(1, nb * n_p)
@@ -242,9 +251,7 @@ def march(model: BridgeModel, vehicle: Vehicle, X: np.ndarray, g, f_axle: np.nda
             psi_next_D = psi_next * inv_D
             G = psi_next_D @ psi_next.transpose(0, 2, 1)
             lam = np.linalg.inv(Sigma0 + h[None, :, None] * G) @ W                # (n, k, n_in)
-            x_v = P_top - R @ lam                                        # (n, nv, n_in)
-            lifted = (I.L0[None, :, None, None] * x_v[:, None]).reshape(n, 3 * nv, n_in) + lift_v
-            step_map = np.concatenate([lam, lifted], axis=1)
+            step_map = lam_to_map @ lam + map_const                     # (n, k + 3nv, n_in)
             hv = np.empty((n + 1) * rows * n_p)
             slots = hv.reshape(n + 1, rows, n_p)
             slots[0, :3 * nv] = state_v
