@@ -89,3 +89,26 @@ def test_road_extent_does_not_depend_on_speed():
         _, front = crossing_grid(30.0, veh, v * KMH, 100.0, 0.002)
         X = front[:, None] - veh.axle_offsets[None, :]
         assert X.min() >= x0 - 1e-9 and X.max() <= x1
+
+
+@pytest.mark.parametrize("bridge", ["simply-supported-15", "continuous-2x15"])
+@pytest.mark.parametrize("vehicle", ["2-axle", "5-axle"])
+def test_study_factors_equal_the_dense_solution_for_the_paper_pairs(bridge, vehicle):
+    """The published study's pairs, two speeds each: the study path (batch of two profiles, approach
+    as a linear map) against the plain coupled solution assembled in physical coordinates."""
+    from engine.factors import amplification_factors, static_envelope
+    from engine.simulate import Envelope
+
+    b, v = load_bridge(bridge), load_vehicle(vehicle)
+    model = build_bridge_model(b)
+    static = static_envelope(model, v)
+    for speed_kmh in (60.0, 110.0):
+        speed = speed_kmh * KMH
+        row = speed_factors(b, v, "B", speed, 2, seed=3, approach=5.0)
+        road = iso8608_profiles("B", *path_extent(model.length, v, speed, 5.0, 0.002), n_profiles=2, seed=3)
+        dense = simulate_dense(model, v, speed, road.select(1), 5.0, wilson())
+        reference = amplification_factors(model, Envelope.from_run(dense), static)
+        for name, value in reference.values.items():
+            assert row[name][1] == pytest.approx(value[0], rel=1e-9), (name, speed_kmh)
+        assert row["max_sagging_x"][1] == reference.max_total_sagging_x[0]
+        assert row["max_hogging_x"][1] == reference.max_total_hogging_x[0]
