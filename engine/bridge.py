@@ -213,6 +213,42 @@ class BridgeModel:
         values = np.where((index >= 0) & on_deck[..., None], values, 0.0)
         return np.maximum(index, 0), values
 
+    @cached_property
+    def element_modes(self) -> np.ndarray:
+        """(n_elements, 4, n_modes) mode shapes at each element's DOFs (w_l, θ_l, w_r, θ_r); 0 where restrained."""
+        free = self.dof_to_free[2 * np.arange(self.n_nodes - 1)[:, None] + np.arange(4)]
+        return np.where((free >= 0)[..., None], self.modes[np.maximum(free, 0)], 0.0)
+
+    def modal_shapes(self, x: np.ndarray) -> np.ndarray:
+        """Modal shapes ``ψ(x) = Φᵀ N_b(x)`` of unit point forces at positions ``x``.
+
+        Parameters
+        ----------
+        x : (n, m) positions (m); each column is one axle's path (fastest when it moves steadily
+            along the deck). Positions off the deck give zero.
+
+        Returns
+        -------
+        (n, m, n_modes) array: the modal force of a unit **upward** force at ``x[t, i]``
+        (mass-normalised modes, so 1/√kg). Evaluated element by element: one product per run of
+        consecutive positions in the same element, without gathering mode rows.
+        """
+        x = np.asarray(x, dtype=float)
+        le = self.bridge.element_length
+        on_deck = (x >= 0.0) & (x <= self.length)
+        element = np.clip(np.floor(x / le).astype(int), 0, self.n_nodes - 2)
+        values = hermite_shape(np.clip(x / le - element, 0.0, 1.0), le)
+        element = np.where(on_deck, element, -1)
+        modes = self.element_modes
+        out = np.zeros(x.shape + (self.n_free,))
+        for axle in range(x.shape[1]):
+            path = element[:, axle]
+            starts = np.flatnonzero(np.diff(path, prepend=-2))
+            for start, stop in zip(starts, np.append(starts[1:], len(path))):
+                if path[start] >= 0:
+                    np.matmul(values[start:stop, axle], modes[path[start]], out=out[start:stop, axle])
+        return out
+
     def load_matrix(self, x: np.ndarray) -> np.ndarray:
         """Dense ``(n_free, len(x))`` matrix whose column j is N_b(x_j) (see :meth:`load_vectors`)."""
         x = np.atleast_1d(np.asarray(x, dtype=float))

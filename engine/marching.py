@@ -206,9 +206,8 @@ def march(model: BridgeModel, vehicle: Vehicle, X: np.ndarray, g, f_axle: np.nda
     # --- on the deck: coupled steps, in blocks
     # Bridge slot j: rows (x_b, u, v, a) of the modal state at t0 + j; row 0 first holds the free
     # deck load and is then overwritten by the step's θ-point displacement x_b.
-    # Vehicle slots are laid end to end, [s_v (3nv) | ψᵀx_f, ψᵀz_b (2k) | f_θ (k) | λ (k)], so one
-    # product maps slot j's first 3nv+3k rows to the contiguous [λ_j ; s_v(j+1)].
-    phi = model.modes
+    # Vehicle slot j: rows [s_v (3nv) | ψᵀx_f, ψᵀz_b (2k) | f_θ (k) | λ (k)]; λ_j is the step's
+    # λ-map times the first n_in rows, then s_v(j+1) one constant map of the whole slot.
     free_coef = np.ones((4, nb))                     # x_f = load + D⁻¹(m·s + c_modal (c·s)), per mode
     free_coef[1:] = free_from_state
     fused = n_p > 2   # batches: x_f in one einsum pass (multiply + reduce is cheaper for 1-2 profiles)
@@ -218,19 +217,17 @@ def march(model: BridgeModel, vehicle: Vehicle, X: np.ndarray, g, f_axle: np.nda
     work = np.empty((2, nb, n_p))
     n_in = 3 * nv + 3 * k
     rows = n_in + k
-    lift_v = np.zeros((3 * nv, n_in))                # s_v(j+1) = L1 s_v + L0 x_v
-    lift_v[:, :3 * nv] = np.kron(I.L1, np.eye(nv))
-    if m:   # step map [λ; s_v(j+1)] = lam_to_map @ λ-map + map_const, with x_v = P_top − R·λ-map
-        lam_to_map = np.vstack([np.eye(k), -np.kron(I.L0[:, None], R)])
-        map_const = np.vstack([np.zeros((k, n_in)), np.kron(I.L0[:, None], P_top) + lift_v])
-    index_all, value_all = model.load_vectors(X[first:])                # (n_t-first, a, 4)
+    if m:   # s_v(j+1) = L1 s_v + L0 x_v with x_v = P_top·in − R·λ: one constant map of slot j
+        vehicle_map = np.hstack([np.kron(I.L0[:, None], P_top), -np.kron(I.L0[:, None], R)])
+        vehicle_map[:, :3 * nv] += np.kron(I.L1, np.eye(nv))                # (3nv, n_in + k)
+    psi_all = model.modal_shapes(X[first:])                              # (n_t-first, a, nb)
+    psi_dyn = psi_all if k == n_axles else np.ascontiguousarray(psi_all[:, dyn])
+    psi_dyn_D = psi_dyn * inv_D
     bridge_buffer = np.empty((block + 1, 4, nb, n_p))     # reused by every block (no fresh pages)
     for t0 in range(first, n_t - 1, block):
         t1 = min(n_t - 1, t0 + block)
         n = t1 - t0
-        index, value = index_all[t0 - first:t1 + 1 - first], value_all[t0 - first:t1 + 1 - first]
-        corners = np.take(phi, index.reshape(-1), axis=0).reshape(n + 1, n_axles, 4, nb)
-        psi = (value[:, :, None, :] @ corners)[:, :, 0]                  # (n+1, a, nb)
+        psi = psi_all[t0 - first:t1 + 1 - first]                          # (n+1, a, nb)
         g_block, f_block = loads(t0, t1 + 1)
         hb = bridge_buffer[:n + 1]
         # free deck load at the θ-point, D⁻¹ (w0 ψ_jᵀ g_j + w1 ψ_{j+1}ᵀ g_{j+1})
@@ -247,28 +244,29 @@ def march(model: BridgeModel, vehicle: Vehicle, X: np.ndarray, g, f_axle: np.nda
         hb_flat = hb.reshape(n + 1, 4, nb * n_p)
         work_z = work[1].reshape(1, nb * n_p)
         if m:
-            psi_next = np.ascontiguousarray(psi[1:, dyn])                 # (n, k, nb)
-            psi_next_D = psi_next * inv_D
+            psi_next = psi_dyn[t0 + 1 - first:t1 + 1 - first]               # (n, k, nb)
+            psi_next_D = psi_dyn_D[t0 + 1 - first:t1 + 1 - first]
             G = psi_next_D @ psi_next.transpose(0, 2, 1)
-            lam = np.linalg.inv(Sigma0 + h[None, :, None] * G) @ W                # (n, k, n_in)
-            step_map = lam_to_map @ lam + map_const                     # (n, k + 3nv, n_in)
-            hv = np.empty((n + 1) * rows * n_p)
-            slots = hv.reshape(n + 1, rows, n_p)
+            lam = (np.linalg.inv(Sigma0 + h[None, :, None] * G).reshape(n * k, k) @ W).reshape(n, k, n_in)
+            slots = np.empty((n + 1, rows, n_p))
             slots[0, :3 * nv] = state_v
             slots[:n, 3 * nv + 2 * k:n_in] = w0 * f_block[:-1, dyn] + w1 * f_block[1:, dyn]
-            for j in range(n):
+            x_free, z_free = work[0], work[1].reshape(1, nb * n_p)
+            steps = zip(hb, hb_flat, hb_flat[1:, 1:], hb[:, 0], psi_next, psi_next_D.transpose(0, 2, 1), lam,
+                        slots, slots[:, :n_in], slots[:, n_in:], slots[1:, :3 * nv],
+                        slots[:, 3 * nv:3 * nv + 2 * k].reshape(n + 1, 2, k, n_p))
+            for hb_j, flat_j, next_j, x_j, psi_j, psi_DT_j, lam_j, slot, inputs, lam_out, v_next, q_j in steps:
                 if fused:
-                    np.einsum("cm,cmp->mp", free_coef, hb[j], out=work[0])
+                    np.einsum("cm,cmp->mp", free_coef, hb_j, out=x_free)
                 else:
-                    np.add.reduce(np.multiply(coef, hb[j], out=products), axis=0, out=work[0])
-                np.matmul(z_row, hb_flat[j], out=work_z)
-                np.matmul(psi_next[j], work, out=slots[j, 3 * nv:3 * nv + 2 * k].reshape(2, k, n_p))
-                start = (j * rows + n_in) * n_p
-                out = hv[start:start + (k + 3 * nv) * n_p].reshape(k + 3 * nv, n_p)
-                np.matmul(step_map[j], slots[j, :n_in], out=out)
-                np.matmul(psi_next_D[j].T, out[:k], out=hb[j, 0])
-                hb[j, 0] += work[0]
-                np.matmul(L, hb_flat[j], out=hb_flat[j + 1, 1:])
+                    np.add.reduce(np.multiply(coef, hb_j, out=products), axis=0, out=x_free)
+                np.matmul(z_row, flat_j, out=z_free)
+                np.matmul(psi_j, work, out=q_j)                     # ψᵀx_f, ψᵀz_b
+                np.matmul(lam_j, inputs, out=lam_out)               # λ
+                np.matmul(vehicle_map, slot, out=v_next)            # s_v(j+1)
+                np.matmul(psi_DT_j, lam_out, out=x_j)               # x_b = x_f + D⁻¹ψλ
+                x_j += x_free
+                np.matmul(L, flat_j, out=next_j)                    # s_b(j+1)
             state_v = slots[n, :3 * nv].copy()
             sv = slots[1:, :3 * nv].reshape(n, 3, nv, n_p)
         else:
