@@ -306,6 +306,18 @@ def test_load_matrix_reproduces_cubics(single):
     assert np.count_nonzero(N[:, 2]) == 4
 
 
+def test_modal_shapes_equal_modes_times_load_matrix(double):
+    """ψ(x) = Φᵀ N_b(x), element by element, for axle paths that cross nodes, supports and both ends."""
+    front = np.concatenate([np.arange(-2.0, 45.0, 0.0833), [0.0, 15.0, 30.0, 29.999999]])
+    x = front[:, None] - np.array([0.0, 4.8, 8.4])
+    psi = double.modal_shapes(x)
+    assert psi.shape == x.shape + (double.n_free,)
+    for axle in range(x.shape[1]):
+        expected = double.load_matrix(x[:, axle]).T @ double.modes
+        assert np.allclose(psi[:, axle], expected, rtol=0, atol=1e-13 * np.abs(expected).max())
+    assert np.all(psi[x[:, 0] < 0.0, 0] == 0.0) and np.all(psi[x[:, 2] > 30.0, 2] == 0.0)
+
+
 # ---------------------------------------------------------------------------
 # input validation
 # ---------------------------------------------------------------------------
