@@ -333,7 +333,7 @@ def build_bridge_model(bridge: Bridge) -> BridgeModel:
     K = K[np.ix_(free, free)]
     M = M[np.ix_(free, free)]
 
-    omega2, modes = scipy.linalg.eigh(K, M)
+    omega2, modes = scipy.linalg.eigh(K, M, driver="gvd")     # divide and conquer: all modes, fastest
     modes = np.ascontiguousarray(modes)
     omega = np.sqrt(np.maximum(omega2, 0.0))
     zeta = bridge.damping_ratio

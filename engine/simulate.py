@@ -299,11 +299,12 @@ def simulate(model: BridgeModel, vehicle: Vehicle, speed: float, road: RoadProfi
         span = slice(blk.start, blk.start + blk.n)
         yv[:, span] = blk.y_v.transpose(2, 0, 1)
         vv[:, span] = blk.v_v.transpose(2, 0, 1)
-        if blk.eta is not None:
-            deflection[:, span] = (to_w @ blk.eta).transpose(2, 0, 1)
-            moments[:, span] = (to_m @ blk.eta).transpose(2, 0, 1)
-            w_axle[:, span] = (blk.psi @ blk.eta).transpose(2, 0, 1)
-            wdot_axle[:, span] = (blk.psi @ blk.eta_dot).transpose(2, 0, 1)
+        if blk.eta is not None:   # one product per block: rows (step, profile), columns modes
+            eta = blk.eta.transpose(0, 2, 1).reshape(-1, model.n_free)
+            deflection[:, span] = (eta @ to_w.T).reshape(blk.n, n_p, -1).transpose(1, 0, 2)
+            moments[:, span] = (eta @ to_m.T).reshape(blk.n, n_p, -1).transpose(1, 0, 2)
+            w_axle[:, span] = np.einsum("tam,tmp->pta", blk.psi, blk.eta)
+            wdot_axle[:, span] = np.einsum("tam,tmp->pta", blk.psi, blk.eta_dot)
     contact = contact_forces(vehicle, inp.r, inp.rdot, w_axle, wdot_axle, yv, vv)
     return _result(model, vehicle, speed, integrator.dt, inp, deflection, moments, contact, yv, vv)
 
