@@ -281,38 +281,30 @@ def march(model: BridgeModel, vehicle: Vehicle, X: np.ndarray, g, f_axle: np.nda
 def _lti_blocks(T: np.ndarray, B: np.ndarray, u: np.ndarray, s0: np.ndarray, block: int):
     """States of ``s_{t+1} = T s_t + B u_t`` for t = 0 .. len(u)-1, yielded as ``(t0, states[t0+1 .. t1])``.
 
-    Small batches advance ``lift`` steps per matrix product (powers of ``T``
-    precomputed), which is the same recurrence to round-off; large batches step one by one.
+    Advances ``lift`` steps per matrix product (powers of ``T`` precomputed), which is the same
+    recurrence to round-off: 8 steps for up to 16 profiles, 4 for more (measured fastest).
     """
     d, n_p = T.shape[0], s0.shape[1]
-    lift = max(1, min(32, 64 // n_p))
-    if lift > 1:
-        powers = [np.eye(d)]
-        for _ in range(lift):
-            powers.append(T @ powers[-1])
-        T_lift = np.concatenate(powers[1:], axis=0)                      # (lift·d, d)
-        kk = B.shape[1]
-        powers_B = np.stack(powers[:lift]) @ B                             # T^d B, d = 0 .. lift-1
-        rows, cols = np.tril_indices(lift)
-        conv = np.zeros((lift, d, lift, kk))
-        conv[rows, :, cols, :] = powers_B[rows - cols]
-        conv = conv.reshape(lift * d, lift * kk)                           # block (j, i) = T^(j-i) B
+    lift = 8 if n_p <= 16 else 4
+    powers = [np.eye(d)]
+    for _ in range(lift):
+        powers.append(T @ powers[-1])
+    T_lift = np.concatenate(powers[1:], axis=0)                          # (lift·d, d)
+    kk = B.shape[1]
+    powers_B = np.stack(powers[:lift]) @ B                                 # T^d B, d = 0 .. lift-1
+    rows, cols = np.tril_indices(lift)
+    conv = np.zeros((lift, d, lift, kk))
+    conv[rows, :, cols, :] = powers_B[rows - cols]
+    conv = conv.reshape(lift * d, lift * kk)                               # block (j, i) = T^(j-i) B
     n_total = len(u)
     state = s0
     for t0 in range(0, n_total, block):
         t1 = min(n_total, t0 + block)
         states = np.empty((t1 - t0, d, n_p))
-        if lift == 1:
-            forced = B @ u[t0:t1]
-            for j in range(t1 - t0):
-                np.matmul(T, state, out=states[j])
-                states[j] += forced[j]
-                state = states[j]
-        else:
-            for a in range(t0, t1, lift):
-                n = min(lift, t1 - a)
-                flat = states[a - t0:a - t0 + n].reshape(n * d, n_p)
-                np.matmul(T_lift[:n * d], state, out=flat)
-                flat += conv[:n * d, :n * kk] @ u[a:a + n].reshape(n * kk, n_p)
-                state = states[a - t0 + n - 1]
+        for a in range(t0, t1, lift):
+            n = min(lift, t1 - a)
+            flat = states[a - t0:a - t0 + n].reshape(n * d, n_p)
+            np.matmul(T_lift[:n * d], state, out=flat)
+            flat += conv[:n * d, :n * kk] @ u[a:a + n].reshape(n * kk, n_p)
+            state = states[a - t0 + n - 1]
         yield t0, states
