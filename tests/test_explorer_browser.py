@@ -352,8 +352,9 @@ def test_speed_sweep_and_load_the_critical_run(tab):
         field = page.get_by_label(label)
         field.fill(value)
         field.press("Enter")
-    wait_for(lambda: session.panels.sweep_from.value == 60 and session.panels.sweep_profiles.value == 3,
-             what="the sweep fields")
+    p = session.panels   # every field on the server before the click (they arrive one by one)
+    wait_for(lambda: (p.sweep_from.value, p.sweep_to.value, p.sweep_step.value, p.sweep_profiles.value)
+             == (60, 100, 20, 3), what="the sweep fields")
     page.get_by_role("button", name="Run sweep").click()
     wait_for(lambda: session.sweep is not None, what="the sweep")
     sweep = session.sweep
