@@ -242,7 +242,6 @@ def march(model: BridgeModel, vehicle: Vehicle, X: np.ndarray, g, f_axle: np.nda
             hb[:n, 0] *= inv_D[:, None]
         hb[0, 1:] = state_b
         hb_flat = hb.reshape(n + 1, 4, nb * n_p)
-        work_z = work[1].reshape(1, nb * n_p)
         if m:
             psi_next = psi_dyn[t0 + 1 - first:t1 + 1 - first]               # (n, k, nb)
             psi_next_D = psi_dyn_D[t0 + 1 - first:t1 + 1 - first]
