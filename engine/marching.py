@@ -221,8 +221,11 @@ def march(model: BridgeModel, vehicle: Vehicle, X: np.ndarray, g, f_axle: np.nda
         vehicle_map = np.hstack([np.kron(I.L0[:, None], P_top), -np.kron(I.L0[:, None], R)])
         vehicle_map[:, :3 * nv] += np.kron(I.L1, np.eye(nv))                # (3nv, n_in + k)
     psi_all = model.modal_shapes(X[first:])                              # (n_t-first, a, nb)
+    psi_all_D = psi_all * inv_D                                           # D⁻¹ψ, per mode
     psi_dyn = psi_all if k == n_axles else np.ascontiguousarray(psi_all[:, dyn])
-    psi_dyn_D = psi_dyn * inv_D
+    psi_dyn_D = psi_all_D if k == n_axles else np.ascontiguousarray(psi_all_D[:, dyn])
+    if fused:
+        psi_pair = np.empty((block, nb, 2 * n_axles))
     bridge_buffer = np.empty((block + 1, 4, nb, n_p))     # reused by every block (no fresh pages)
     for t0 in range(first, n_t - 1, block):
         t1 = min(n_t - 1, t0 + block)
@@ -232,9 +235,10 @@ def march(model: BridgeModel, vehicle: Vehicle, X: np.ndarray, g, f_axle: np.nda
         hb = bridge_buffer[:n + 1]
         # free deck load at the θ-point, D⁻¹ (w0 ψ_jᵀ g_j + w1 ψ_{j+1}ᵀ g_{j+1})
         if fused:   # batches: one product per step, no temporaries of the batch's size
-            psi_pair = np.concatenate([psi[:-1], psi[1:]], axis=1).transpose(0, 2, 1) * inv_D[:, None]
+            psi_D = psi_all_D[t0 - first:t1 + 1 - first].transpose(0, 2, 1)
+            psi_pair[:n, :, :n_axles], psi_pair[:n, :, n_axles:] = psi_D[:-1], psi_D[1:]
             g_pair = np.concatenate([w0 * g_block[:-1], w1 * g_block[1:]], axis=1)
-            np.matmul(psi_pair, g_pair, out=hb[:n, 0])
+            np.matmul(psi_pair[:n], g_pair, out=hb[:n, 0])
         else:       # one or two profiles: fewer operations (measured faster)
             modal_load = psi.transpose(0, 2, 1) @ g_block                # (n+1, nb, n_p)
             np.multiply(modal_load[:-1], w0, out=hb[:n, 0])
