@@ -63,6 +63,7 @@ class Block:
 
 BLOCK_STEPS = 32  # most steps per block on the deck
 BLOCK_BYTES = 8 * 2**20  # bridge states per block kept near this size (measured fastest; 16-32 steps for 1-100 profiles)
+SHAPE_STEPS = 512  # modal shapes under the axles are formed this many deck steps at a time
 APPROACH_VALUES = 32768  # vehicle state values per block yielded on the approach (small working set)
 
 
@@ -220,22 +221,25 @@ def march(model: BridgeModel, vehicle: Vehicle, X: np.ndarray, g, f_axle: np.nda
     if m:   # s_v(j+1) = L1 s_v + L0 x_v with x_v = P_top·in − R·λ: one constant map of slot j
         vehicle_map = np.hstack([np.kron(I.L0[:, None], P_top), -np.kron(I.L0[:, None], R)])
         vehicle_map[:, :3 * nv] += np.kron(I.L1, np.eye(nv))                # (3nv, n_in + k)
-    psi_all = model.modal_shapes(X[first:])                              # (n_t-first, a, nb)
-    psi_all_D = psi_all * inv_D                                           # D⁻¹ψ, per mode
-    psi_dyn = psi_all if k == n_axles else np.ascontiguousarray(psi_all[:, dyn])
-    psi_dyn_D = psi_all_D if k == n_axles else np.ascontiguousarray(psi_all_D[:, dyn])
+    chunk = block * max(1, SHAPE_STEPS // block)     # steps whose modal shapes are formed at once
     if fused:
         psi_pair = np.empty((block, nb, 2 * n_axles))
     bridge_buffer = np.empty((block + 1, 4, nb, n_p))     # reused by every block (no fresh pages)
     for t0 in range(first, n_t - 1, block):
         t1 = min(n_t - 1, t0 + block)
         n = t1 - t0
-        psi = psi_all[t0 - first:t1 + 1 - first]                          # (n+1, a, nb)
+        if (t0 - first) % chunk == 0:   # ψ (and D⁻¹ψ) under the axles, steps t0 .. t0 + chunk
+            c0 = t0
+            psi_all = model.modal_shapes(X[c0:min(c0 + chunk, n_t - 1) + 1])   # (chunk+1, a, nb)
+            psi_all_D = psi_all * inv_D
+            psi_dyn = psi_all if k == n_axles else np.ascontiguousarray(psi_all[:, dyn])
+            psi_dyn_D = psi_all_D if k == n_axles else np.ascontiguousarray(psi_all_D[:, dyn])
+        psi = psi_all[t0 - c0:t1 + 1 - c0]                                # (n+1, a, nb)
         g_block, f_block = loads(t0, t1 + 1)
         hb = bridge_buffer[:n + 1]
         # free deck load at the θ-point, D⁻¹ (w0 ψ_jᵀ g_j + w1 ψ_{j+1}ᵀ g_{j+1})
         if fused:   # batches: one product per step, no temporaries of the batch's size
-            psi_D = psi_all_D[t0 - first:t1 + 1 - first].transpose(0, 2, 1)
+            psi_D = psi_all_D[t0 - c0:t1 + 1 - c0].transpose(0, 2, 1)
             psi_pair[:n, :, :n_axles], psi_pair[:n, :, n_axles:] = psi_D[:-1], psi_D[1:]
             g_pair = np.concatenate([w0 * g_block[:-1], w1 * g_block[1:]], axis=1)
             np.matmul(psi_pair[:n], g_pair, out=hb[:n, 0])
@@ -247,8 +251,8 @@ def march(model: BridgeModel, vehicle: Vehicle, X: np.ndarray, g, f_axle: np.nda
         hb[0, 1:] = state_b
         hb_flat = hb.reshape(n + 1, 4, nb * n_p)
         if m:
-            psi_next = psi_dyn[t0 + 1 - first:t1 + 1 - first]               # (n, k, nb)
-            psi_next_D = psi_dyn_D[t0 + 1 - first:t1 + 1 - first]
+            psi_next = psi_dyn[t0 + 1 - c0:t1 + 1 - c0]                     # (n, k, nb)
+            psi_next_D = psi_dyn_D[t0 + 1 - c0:t1 + 1 - c0]
             G = psi_next_D @ psi_next.transpose(0, 2, 1)
             lam = (np.linalg.inv(Sigma0 + h[None, :, None] * G).reshape(n * k, k) @ W).reshape(n, k, n_in)
             slots = np.empty((n + 1, rows, n_p))
