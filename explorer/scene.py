@@ -22,6 +22,7 @@ Nothing here imports viser: every function returns numpy arrays (or trimesh mesh
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 import trimesh
@@ -251,31 +252,43 @@ def pitch_quaternion(pitch: float) -> tuple[float, float, float, float]:
     return (float(np.cos(half)), 0.0, float(np.sin(half)), 0.0)
 
 
-def zigzag(start: np.ndarray, end: np.ndarray, coils: int = 6, radius: float = 0.12) -> np.ndarray:
-    """Line segments (2·coils·2, 2, 3) of a zigzag spring from ``start`` to ``end`` (m), drawn in x–z."""
+@lru_cache(maxsize=8)
+def _zigzag_pattern(coils: int, radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """Fractions along a spring and the zigzag's sideways offsets (m) there, straight at both ends."""
     t = np.linspace(0.0, 1.0, 4 * coils + 1)
-    offsets = radius * np.sin(2 * np.pi * coils * t) * (t > 0.05) * (t < 0.95)
-    points = start[None, :] + t[:, None] * (end - start)[None, :]
-    points[:, 0] += offsets
-    return np.stack([points[:-1], points[1:]], axis=1)
+    return t, radius * np.sin(2 * np.pi * coils * t) * (t > 0.05) * (t < 0.95)
+
+
+def zigzag(start: np.ndarray, end: np.ndarray, coils: int = 6, radius: float = 0.12) -> np.ndarray:
+    """Line segments of zigzag springs from ``start`` to ``end`` (m, (3,) or (n, 3)), drawn in x–z.
+
+    Returns (n·4·coils, 2, 3): the 4·coils segments of each spring in turn.
+    """
+    t, offsets = _zigzag_pattern(coils, radius)
+    start, end = np.atleast_2d(start).astype(float), np.atleast_2d(end).astype(float)
+    points = start[:, None, :] + t[None, :, None] * (end - start)[:, None, :]     # (n, 4·coils + 1, 3)
+    points[..., 0] += offsets
+    return np.stack([points[:, :-1], points[:, 1:]], axis=2).reshape(-1, 2, 3)
 
 
 def spring_segments(pose: TruckPose, vehicle: Vehicle) -> np.ndarray:
-    """Suspension springs (hub → body) and tyre springs (surface → hub) at both wheels, (n, 2, 3) m."""
+    """Suspension springs (hub → body) and tyre springs (surface → hub) at both wheels, (n, 2, 3) m.
+
+    Order: for the left (+y) then the right side, the suspension springs of the axles with a DOF,
+    then their tyre springs.
+    """
+    dyn = vehicle.axle_dof >= 0
+    if not np.any(dyn):
+        return np.zeros((0, 2, 3))
+    hubs, attach, contact = pose.wheel_centre[dyn], pose.attach[dyn], pose.contact[dyn]
     parts = []
     for side in (1.0, -1.0):
-        for i, axle in enumerate(vehicle.axles):
-            hub = pose.wheel_centre[i].copy()
-            if vehicle.axle_dof[i] >= 0:
-                low, high = hub.copy(), pose.attach[i].copy()
-                low[1] = high[1] = side * (TRACK / 2 - WHEEL_WIDTH)
-                low[2] += 0.05
-                parts.append(zigzag(low, high))
-                ground, top = pose.contact[i].copy(), hub.copy()
-                ground[1] = top[1] = side * (TRACK / 2 + WHEEL_WIDTH / 2 + 0.12)
-                parts.append(zigzag(ground, top, coils=4, radius=0.08))
-    if not parts:
-        return np.zeros((0, 2, 3))
+        low, high = hubs.copy(), attach.copy()
+        low[:, 1] = high[:, 1] = side * (TRACK / 2 - WHEEL_WIDTH)
+        low[:, 2] += 0.05
+        ground, top = contact.copy(), hubs.copy()
+        ground[:, 1] = top[:, 1] = side * (TRACK / 2 + WHEEL_WIDTH / 2 + 0.12)
+        parts += [zigzag(low, high), zigzag(ground, top, coils=4, radius=0.08)]
     return np.concatenate(parts)
 
 

@@ -126,8 +126,39 @@ def test_loss_of_contact_and_arrows_scale_with_force():
     shafts = segs[0::3]
     np.testing.assert_allclose(np.abs(shafts[:, 0, 2] - shafts[:, 1, 2]), np.abs(forces) * geo.ARROW_M_PER_N)
     assert tuple(cols[0, 0]) == (230, 30, 30) and tuple(cols[3, 0]) != (230, 30, 30)
+
+
+def test_springs_join_contact_hub_and_body_on_both_sides():
+    vehicle = load_vehicle("5-axle")
+    dofs = np.linspace(-0.01, 0.02, vehicle.n_dof)
+    pose = geo.truck_pose(vehicle, np.array([30.0, 25.2, 21.6, 17.2, 15.9]), np.full(5, 0.01),
+                          vehicle.static_loads * 1.1, dofs, geo.VerticalScale(deck=1e3, road=10.0))
     springs = geo.spring_segments(pose, vehicle)
-    assert springs.shape[1:] == (2, 3) and len(springs) > 0
+    n, suspension, tyre = vehicle.n_axles, 4 * 6, 4 * 4
+    assert springs.shape == (2 * n * (suspension + tyre), 2, 3)
+    for s, side in enumerate((1.0, -1.0)):
+        block = springs[s * n * (suspension + tyre):(s + 1) * n * (suspension + tyre)]
+        upper = block[:n * suspension].reshape(n, suspension, 2, 3)
+        lower = block[n * suspension:].reshape(n, tyre, 2, 3)
+        for coil in (upper, lower):                   # each spring is one connected polyline
+            np.testing.assert_allclose(coil[:, 1:, 0], coil[:, :-1, 1], atol=1e-12)
+        np.testing.assert_allclose(upper[:, 0, 0, [0, 2]], pose.wheel_centre[:, [0, 2]] + [0.0, 0.05])
+        np.testing.assert_allclose(upper[:, -1, 1, [0, 2]], pose.attach[:, [0, 2]])
+        np.testing.assert_allclose(lower[:, 0, 0, [0, 2]], pose.contact[:, [0, 2]])
+        np.testing.assert_allclose(lower[:, -1, 1, [0, 2]], pose.wheel_centre[:, [0, 2]])
+        assert np.all(upper[..., 1] == side * (geo.TRACK / 2 - geo.WHEEL_WIDTH))
+        assert np.all(lower[..., 1] == side * (geo.TRACK / 2 + geo.WHEEL_WIDTH / 2 + 0.12))
+        # the coils zigzag sideways in x by at most their radius, never beyond the ends' straight part
+        along = np.linspace(0.0, 1.0, suspension + 1)
+        straight = upper[:, 0, 0, 0][:, None] + along * (upper[:, -1, 1, 0] - upper[:, 0, 0, 0])[:, None]
+        points = np.concatenate([upper[:, :, 0, 0], upper[:, -1:, 1, 0]], axis=1)
+        assert np.abs(points - straight).max() == pytest.approx(0.12, rel=0.05)
+
+
+def test_moving_force_has_no_springs():
+    vehicle = load_vehicle("moving-force")
+    pose = geo.truck_pose(vehicle, np.array([5.0]), np.zeros(1), vehicle.static_loads, np.zeros(0), geo.VerticalScale())
+    assert geo.spring_segments(pose, vehicle).shape == (0, 2, 3)
 
 
 def test_road_strip_faces_point_up():
