@@ -230,16 +230,16 @@ def march(model: BridgeModel, vehicle: Vehicle, X: np.ndarray, g, f_axle: np.nda
         n = t1 - t0
         if (t0 - first) % chunk == 0:   # ψ (and D⁻¹ψ) under the axles, steps t0 .. t0 + chunk
             c0 = t0
-            psi_all = model.modal_shapes(X[c0:min(c0 + chunk, n_t - 1) + 1])   # (chunk+1, a, nb)
-            psi_all_D = psi_all * inv_D
-            psi_dyn = psi_all if k == n_axles else np.ascontiguousarray(psi_all[:, dyn])
-            psi_dyn_D = psi_all_D if k == n_axles else np.ascontiguousarray(psi_all_D[:, dyn])
-        psi = psi_all[t0 - c0:t1 + 1 - c0]                                # (n+1, a, nb)
+            psi_chunk = model.modal_shapes(X[c0:min(c0 + chunk, n_t - 1) + 1])   # (chunk+1, a, nb)
+            psi_chunk_D = psi_chunk * inv_D
+            psi_dyn = psi_chunk if k == n_axles else np.ascontiguousarray(psi_chunk[:, dyn])
+            psi_dyn_D = psi_chunk_D if k == n_axles else np.ascontiguousarray(psi_chunk_D[:, dyn])
+        psi = psi_chunk[t0 - c0:t1 + 1 - c0]                                # (n+1, a, nb)
         g_block, f_block = loads(t0, t1 + 1)
         hb = bridge_buffer[:n + 1]
         # free deck load at the θ-point, D⁻¹ (w0 ψ_jᵀ g_j + w1 ψ_{j+1}ᵀ g_{j+1})
         if fused:   # batches: one product per step, no temporaries of the batch's size
-            psi_D = psi_all_D[t0 - c0:t1 + 1 - c0].transpose(0, 2, 1)
+            psi_D = psi_chunk_D[t0 - c0:t1 + 1 - c0].transpose(0, 2, 1)
             psi_pair[:n, :, :n_axles], psi_pair[:n, :, n_axles:] = psi_D[:-1], psi_D[1:]
             g_pair = np.concatenate([w0 * g_block[:-1], w1 * g_block[1:]], axis=1)
             np.matmul(psi_pair[:n], g_pair, out=hb[:n, 0])
