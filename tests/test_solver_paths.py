@@ -146,7 +146,7 @@ def test_envelope_equals_envelope_of_run(two_span, name, method):
 
 
 def test_fast_equals_dense_across_block_boundaries(two_span):
-    """One profile, slow 5-axle: > 2048 coupled steps, i.e. more than one internal block of the march."""
+    """One profile, slow 5-axle: > 2048 coupled steps, i.e. many blocks and modal-shape chunks of the march."""
     veh = load_vehicle("5-axle")
     integ = wilson(0.002)
     speed = 5.0
