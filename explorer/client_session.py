@@ -46,6 +46,7 @@ class ClientSession:
         self.view = SceneView(client.scene)
         self.playback = ss.Playback()
         self.frames = ss.FrameCounter()
+        self.stream_passes = 0                 # passes of the streaming loop (a heartbeat tests can wait on)
         self.simulator = ss.Simulator(on_ready=self._on_ready, on_error=self._on_error)
         self.run: ScenarioRun | None = None
         self.run_settings: ss.Settings | None = None
@@ -112,6 +113,12 @@ class ClientSession:
         generation = self.simulator.request(new)   # validates first
         self.settings = new
         return generation
+
+    def settled(self) -> bool:
+        """True when no re-simulation is queued or running and no finished run waits to be swapped in."""
+        idle = self.simulator.idle        # first: a run handed on before this is already pending below
+        with self.lock:
+            return idle and self._pending is None
 
     def close(self) -> None:
         """Stop the session's threads (waits for the streaming thread to leave its loop)."""
@@ -367,13 +374,18 @@ class ClientSession:
             wall_dt, last = now - last, now
             try:
                 with self.lock:
-                    pending, self._pending = self._pending, None
+                    pending = self._pending        # stays pending until it is on screen (see settled)
                     scale_dirty, self._scale_dirty = self._scale_dirty, False
-                with self.client.atomic():
-                    if pending is not None:
-                        self._install(*pending)
-                    if scale_dirty:
-                        self.view.set_scale(self._new_scale)
+                try:
+                    with self.client.atomic():
+                        if pending is not None:
+                            self._install(*pending)
+                        if scale_dirty:
+                            self.view.set_scale(self._new_scale)
+                finally:
+                    with self.lock:
+                        if pending is not None and self._pending is pending:
+                            self._pending = None
                 if self.run is not None:
                     t = self.playback.advance(wall_dt)
                     k = ss.step_index(self.run.result.time, t)
@@ -396,6 +408,7 @@ class ClientSession:
                 if self._closed or self.client.client_id not in self.client._viser_server.get_clients():
                     return
                 self.panels.status.content = f"**Display error**: {exc}"
+            self.stream_passes += 1
             next_frame += period
             delay = next_frame - time.perf_counter()
             if delay < -period:           # fell behind: do not try to catch up in a burst

@@ -155,6 +155,7 @@ class Simulator:
     _lock: threading.Lock = field(default_factory=threading.Lock)
     _wake: threading.Event = field(default_factory=threading.Event)
     _stop: bool = False
+    _running: bool = False
     _thread: threading.Thread | None = None
 
     def request(self, settings: Settings) -> int:
@@ -174,6 +175,12 @@ class Simulator:
     def generation(self) -> int:
         return self._generation
 
+    @property
+    def idle(self) -> bool:
+        """True when no request is waiting and no run is in progress (its result, if any, was handed on)."""
+        with self._lock:
+            return self._pending is None and not self._running
+
     def stop(self) -> None:
         self._stop = True
         self._wake.set()
@@ -184,19 +191,27 @@ class Simulator:
             self._wake.clear()
             with self._lock:
                 settings, generation, self._pending = self._pending, self._generation, None
-            if settings is None or self._stop:
+                self._running = settings is not None and not self._stop
+            if not self._running:
                 continue
-            self.runs_started += 1
             try:
-                run = simulate(settings)
-            except (InputError, FloatingPointError) as exc:
-                if generation == self._generation:
-                    self.on_error(str(exc), generation)
-                continue
-            if generation != self._generation:   # superseded while running: never shown
-                self.runs_discarded += 1
-                continue
-            self.on_ready(run, settings, generation)
+                self._run(settings, generation)
+            finally:
+                with self._lock:
+                    self._running = False
+
+    def _run(self, settings: Settings, generation: int) -> None:
+        self.runs_started += 1
+        try:
+            run = simulate(settings)
+        except (InputError, FloatingPointError) as exc:
+            if generation == self._generation:
+                self.on_error(str(exc), generation)
+            return
+        if generation != self._generation:   # superseded while running: never shown
+            self.runs_discarded += 1
+            return
+        self.on_ready(run, settings, generation)
 
 
 @dataclass

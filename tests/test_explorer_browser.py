@@ -12,7 +12,6 @@ import io
 import os
 import shutil
 import socket
-import time
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +19,7 @@ import pytest
 
 from engine.scenario import KMH, run_scenario
 from explorer import scene as geo
+from waiting import wait_until
 
 CHROMIUM = os.environ.get("VBI_CHROMIUM", "/usr/bin/chromium")
 SCREENSHOT = Path(__file__).resolve().parent.parent / "docs" / "explorer.png"
@@ -42,13 +42,13 @@ def _free_port() -> int:
 
 
 def wait_for(condition, timeout: float = TIMEOUT, what: str = "condition"):
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        value = condition()
-        if value:
-            return value
-        time.sleep(0.05)
-    raise AssertionError(f"timed out after {timeout:g} s waiting for {what}")
+    return wait_until(condition, timeout=timeout, what=what)
+
+
+def wait_stream_passes(session, n: int = 10) -> None:
+    """Wait until the session's streaming loop has run ``n`` more times (time passes for the scene)."""
+    start = session.stream_passes
+    wait_for(lambda: session.stream_passes >= start + n, what=f"{n} passes of the streaming loop")
 
 
 @pytest.fixture(scope="module")
@@ -159,17 +159,20 @@ def test_page_loads_renders_the_deck_and_shows_every_control(tab):
         assert label in text, label
     # the deck is where the camera says it is: its pixels are concrete grey, not sky or grass
     camera = session.client.camera
-    time.sleep(1.0)
-    pixels = screenshot_pixels(page)
-    scale_x = pixels.shape[1] / camera.image_width
     length = session.run.model.length
-    greys = 0
-    for fraction in (0.35, 0.6, 0.85):   # between the section markers
-        u, v = project(camera, (fraction * length, -4.6, -0.9))   # the deck's front face
-        patch = pixels[int(v * scale_x) - 2:int(v * scale_x) + 3, int(u * scale_x) - 2:int(u * scale_x) + 3]
-        r, g, b = patch.reshape(-1, 3).mean(axis=0)
-        greys += abs(r - g) < 20 and abs(g - b) < 20 and 60 < g < 240
-    assert greys >= 2, "the deck region of the screenshot is not the deck's grey"
+
+    def deck_is_grey():
+        pixels = screenshot_pixels(page)
+        scale_x = pixels.shape[1] / camera.image_width
+        greys = 0
+        for fraction in (0.35, 0.6, 0.85):   # between the section markers
+            u, v = project(camera, (fraction * length, -4.6, -0.9))   # the deck's front face
+            patch = pixels[int(v * scale_x) - 2:int(v * scale_x) + 3, int(u * scale_x) - 2:int(u * scale_x) + 3]
+            r, g, b = patch.reshape(-1, 3).mean(axis=0)
+            greys += abs(r - g) < 20 and abs(g - b) < 20 and 60 < g < 240
+        return [pixels] if greys >= 2 else None
+
+    (pixels,) = wait_for(deck_is_grey, what="the deck's grey where the camera puts the deck")
     background = pixels[5:40, 400:600].reshape(-1, 3).mean(axis=0)
     assert np.abs(pixels.reshape(-1, 3) - background).sum(axis=1).max() > 100   # not a blank canvas
 
@@ -187,14 +190,21 @@ def test_readme_screenshot(tab, tmp_path):
     close = page.locator(".mantine-Notification-closeButton")   # viser's "software WebGL" notice
     if close.count():
         close.first.click()
-    time.sleep(1.5)
+    wait_for(lambda: session.view.step == k, what="the scene at the paused step")
+    settled = [None]
+
+    def picture_settled():        # two screenshots in a row are the same: the paused frame is drawn
+        previous, settled[0] = settled[0], page.screenshot()
+        return previous is not None and previous == settled[0]
+
+    wait_for(picture_settled, what="the paused picture to stop changing")
     target.parent.mkdir(exist_ok=True)
     tmp = target.with_suffix(".tmp.png")
     page.screenshot(path=str(tmp))
     tmp.replace(target)
     assert screenshot_pixels(page).std() > 10        # a real picture, not a blank page
     frozen = session.playback.t
-    time.sleep(0.3)
+    wait_stream_passes(session)
     assert session.playback.t == frozen
     page.get_by_role("button", name="Play").click()
     wait_for(lambda: session.playback.playing, what="play")
@@ -223,7 +233,7 @@ def test_speed_slider_resimulates_at_the_new_speed(tab):
     np.testing.assert_array_equal(run.result.moments, reference.result.moments)
     wait_for(lambda: "at 87 km/h" in readout(page), what="the readout of the new run")
     assert readout(page) != before_text
-    time.sleep(0.5)
+    wait_for(session.settled, what="the session to settle")
     assert session.run_settings.speed_kmh == 87.0       # nothing stale arrived later
 
 
@@ -276,7 +286,7 @@ def test_invalid_values_reaching_the_server_are_rejected(tab, app):
     field.press("Enter")
     choose(page, "Span layout", "custom")
     wait_for(lambda: any(m.startswith("spans: ") for m in session.rejected), what="the spans rejection")
-    time.sleep(0.5)
+    wait_for(session.settled, what="the session to settle")
     assert session.simulator.generation == generation and len(session.shown) == runs
     assert session.run_settings.speed_kmh == 87.0 and session.run_settings.spans == (15.0, 15.0, 15.0)
 
@@ -331,15 +341,18 @@ def test_loss_of_contact_is_highlighted(tab):
 
     wait_for(lambda: abs(camera.look_at[0] - FOLLOW_AHEAD_M - session.last_pose.wheel_centre[:, 0].mean()) < 1e-6,
              what="the camera to follow the truck")
-    time.sleep(2.0)
-    pixels = screenshot_pixels(page)
-    scale_px = pixels.shape[1] / camera.image_width
     centre = session.last_pose.wheel_centre[axle]
-    u, v = project(camera, (centre[0], -geo.TRACK / 2 - geo.WHEEL_WIDTH / 2, centre[2]))
-    u, v = int(u * scale_px), int(v * scale_px)
-    patch = pixels[v - 8:v + 9, u - 8:u + 9]
-    red = (patch[..., 0] > 150) & (patch[..., 1] < 90) & (patch[..., 2] < 90)
-    assert red.sum() > 20, f"the wheel at pixel ({u}, {v}) is not red"
+
+    def wheel_is_red():
+        pixels = screenshot_pixels(page)
+        scale_px = pixels.shape[1] / camera.image_width
+        u, v = project(camera, (centre[0], -geo.TRACK / 2 - geo.WHEEL_WIDTH / 2, centre[2]))
+        u, v = int(u * scale_px), int(v * scale_px)
+        patch = pixels[v - 8:v + 9, u - 8:u + 9]
+        red = (patch[..., 0] > 150) & (patch[..., 1] < 90) & (patch[..., 2] < 90)
+        return red.sum() > 20
+
+    wait_for(wheel_is_red, what="the lifted wheel to be drawn red where the camera puts it")
     page.get_by_label("Follow truck").uncheck()
 
 

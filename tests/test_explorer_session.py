@@ -11,6 +11,7 @@ import pytest
 from engine.errors import InputError
 from engine.scenario import KMH, run_scenario
 from explorer import session as ss
+from waiting import TIMEOUT_S, wait_until
 
 
 @pytest.mark.parametrize("changes, field", [
@@ -44,9 +45,20 @@ def test_out_of_range_request_is_never_simulated():
     assert sim.runs_started == 0 and sim.generation == 0 and sim._thread is None and ready == []
 
 
-def test_latest_request_wins_and_no_stale_run_is_shown():
+def test_latest_request_wins_and_no_stale_run_is_shown(monkeypatch):
+    """A fast slider drag: the first run is held in progress (an event the test controls) while the
+    other values arrive, so the order of events is the same on any machine."""
     delivered = []
-    done = threading.Event()
+    done, entered, release = threading.Event(), threading.Event(), threading.Event()
+    simulate = ss.simulate
+
+    def held_simulate(settings):
+        if settings.speed_kmh == 60.0:
+            entered.set()
+            assert release.wait(TIMEOUT_S)
+        return simulate(settings)
+
+    monkeypatch.setattr(ss, "simulate", held_simulate)
 
     def on_ready(run, settings, generation):
         delivered.append((run, settings, generation))
@@ -55,15 +67,21 @@ def test_latest_request_wins_and_no_stale_run_is_shown():
 
     sim = ss.Simulator(on_ready=on_ready)
     try:
-        for speed in (60.0, 70.0, 80.0, 90.0, 100.0):   # a fast slider drag
+        sim.request(ss.Settings(speed_kmh=60.0, vehicle="5-axle"))
+        assert entered.wait(TIMEOUT_S)            # the 60 km/h run is in progress
+        assert not sim.idle
+        for speed in (70.0, 80.0, 90.0, 100.0):   # the rest of the drag arrives meanwhile
             last = sim.request(ss.Settings(speed_kmh=speed, vehicle="5-axle"))
-        assert done.wait(30)
+        release.set()
+        assert done.wait(TIMEOUT_S)
+        wait_until(lambda: sim.idle, what="the simulator to become idle")
     finally:
+        release.set()
         sim.stop()
     assert [s.speed_kmh for _, s, _ in delivered] == [100.0]
     run, settings, generation = delivered[0]
     assert generation == last
-    assert sim.runs_started <= 2 and sim.runs_started == 1 + sim.runs_discarded
+    assert sim.runs_started == 2 and sim.runs_discarded == 1    # 60 (superseded, dropped), then 100
     assert run.result.speed == pytest.approx(100.0 * KMH)
     reference = run_scenario(ss.scenario_for(settings))
     np.testing.assert_array_equal(run.result.moments, reference.result.moments)

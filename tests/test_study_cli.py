@@ -8,13 +8,14 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from explorer.cli import main
+from interruptible_cli import MARKER as INTERRUPTIBLE_MARKER
+from waiting import TIMEOUT_S, LineReader
 
 ROOT = Path(__file__).resolve().parent.parent
 SMALL = ["--bridge", "continuous-2x15", "--vehicle", "2-axle", "--roughness", "B", "--speeds", "70:110:40",
@@ -138,29 +139,35 @@ def uninterrupted(tmp_path_factory):
     config = folder / "study.toml"
     config.write_text(STUDY_TOML)
     done = subprocess.run(vbi("study", "--config", str(config), "--out", str(folder / "out"), "--quiet"),
-                          capture_output=True, text=True, env=ENV, timeout=120)
+                          capture_output=True, text=True, env=ENV, timeout=TIMEOUT_S)
     assert done.returncode == 0, done.stderr
     return config, folder / "out"
 
 
 @pytest.mark.parametrize("workers", ["1", "2"])
 def test_sigint_leaves_no_partial_file_and_resume_gives_the_uninterrupted_numbers(tmp_path, workers, uninterrupted):
+    """Ctrl-C part-way: the study (tests/interruptible_cli.py) announces its first saved unit and waits;
+    the SIGINT is sent only after that line has been read, so it always lands mid-study."""
     config, reference = uninterrupted
     env = ENV
 
     out = tmp_path / "interrupted"
-    process = subprocess.Popen(vbi("study", "--config", str(config), "--out", str(out), "--quiet",
-                                   "--workers", workers), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                               text=True, env=env)
-    deadline = time.monotonic() + 60
-    while not list((out / "units").glob("*.npz")) and time.monotonic() < deadline and process.poll() is None:
-        time.sleep(0.005)
-    process.send_signal(signal.SIGINT)
-    stdout, stderr = process.communicate(timeout=60)
+    process = subprocess.Popen([sys.executable, str(ROOT / "tests" / "interruptible_cli.py"), "study", "--config",
+                                str(config), "--out", str(out), "--quiet", "--workers", workers],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    stderr = LineReader(process.stderr)
+    try:
+        stderr.wait_for(INTERRUPTIBLE_MARKER)
+        process.send_signal(signal.SIGINT)
+        process.wait(timeout=TIMEOUT_S)    # stdout stays empty (--quiet, no --json): no pipe can fill
+    finally:
+        process.kill()
+    stdout = process.stdout.read()
+    stderr = stderr.read_all()
     assert process.returncode == 130, stderr
-    assert "interrupted" in stderr and "--resume" in stderr and "Traceback" not in stderr
+    assert "interrupted" in stderr and "--resume" in stderr and "Traceback" not in stderr and stdout == ""
     saved = sorted((out / "units").glob("*.npz"))
-    assert 1 <= len(saved) < 17  # 17 speeds: stopped part-way
+    assert len(saved) == 1  # interrupted right after the first unit of 17
     assert sorted(p.name for p in out.iterdir()) == ["units"]  # no report, no table, no temporary file
     assert not [p for p in (out / "units").iterdir() if not p.name.endswith(".npz")]
     for path in saved:
@@ -168,7 +175,7 @@ def test_sigint_leaves_no_partial_file_and_resume_gives_the_uninterrupted_number
             assert data["DAF"].shape == (2,) and data["FDAF"].shape == (2,)
 
     resumed = subprocess.run(vbi("study", "--config", str(config), "--out", str(out), "--quiet", "--resume",
-                                 "--json"), capture_output=True, text=True, env=env, timeout=120)
+                                 "--json"), capture_output=True, text=True, env=env, timeout=TIMEOUT_S)
     assert resumed.returncode == 0, resumed.stderr
     for name in ("factors.csv", "locations.csv", "critical.csv"):
         assert (out / name).read_text() == (reference / name).read_text(), name
