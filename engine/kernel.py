@@ -1,0 +1,549 @@
+"""The compiled time-stepping kernel of the coupled vehicle–bridge equations (numba).
+
+:func:`coupled_step` is one step, from t_n to t_{n+1}, of the scheme of :mod:`engine.integrators`
+(Wilson-θ or Newmark) for a range of road profiles, as it would be written on paper. Symbols (SI units,
+upward positive, tyre forces positive in compression):
+
+* bridge: kept modes ``m`` with state ``s_b = (η, η̇, η̈)``, ``D_m = ω_m² + A_M + A_C c_m``
+  (``c_m = α + β ω_m²``), kept mode shapes under axle ``i`` at the step's start ``ψ_i⁰`` and
+  end ``ψ_i`` (1/√kg);
+* vehicle: DOFs ``d`` with state ``s_v = (y, ẏ, ÿ)``; axle ``i`` has the DOF ``d_i``, tyre stiffness
+  ``K_t``, damping ``C_t``, ``h = K_t + A_C C_t`` and static load ``P`` (a moving-force vehicle has
+  no DOF: its axles always press with ``P``);
+* road force of a tyre ``q = K_t r + C_t ṙ`` (``r`` road height, ``ṙ = v dr/dx``);
+* ``m·s = m0 u + m1 v + m2 a`` and ``c·s = c0 u + c1 v + c2 a`` are the scheme's combinations of a
+  state; ``x`` is the displacement at the scheme's θ-point (the step's end for Newmark).
+
+The step:
+
+1. The deck's free θ-displacement, without the tyre forces except the part of their load
+   that the scheme keeps at the step's start position (weight ``w0``):
+   ``x_s = [m·s_b + c_m (c·s_b) − w0 Σ_i (ψ_i⁰ − ψ_i)(P_i + q_i⁰)] / D``.
+2. The vehicle's free θ-displacement ``x_f = Q s_v`` (``Q = S⁻¹ [M_v m + C_v' c]``, ``S`` the
+   vehicle's effective stiffness without its tyres, :mod:`engine.coupling`).
+3. The θ-point tyre forces ``F`` from the tyre law
+   ``F_i = P_i + q_i^θ + h_i (ψ_iᵀx_b − x_{d_i}) − C_t,i (ψ_iᵀ(c·s_b) − (c·s_v)_{d_i}) − K_t,i Σ_j R_ij F_j``
+   with ``x_b = x_s − D⁻¹ Σ_j ψ_j F_j`` and ``x_v = x_f + R_v (F − P)``: a small system ``A F = b``,
+   ``A = I + H (G + V) + K_t R`` (``G = ψᵀ D⁻¹ ψ``, ``V = EᵀS⁻¹E`` the vehicle's compliance at its
+   axles, ``R`` the residual flexibility between the axles, :mod:`engine.modal`).
+4. ``x_b``, ``x_v`` and the new states ``s ← L0 x + L1 s``.
+5. The tyre forces at the step's end ``F' = P + q + K_t (w − y_d) + C_t (ẇ − ẏ_d)``, the deck under
+   the tyres being ``w = ψᵀη − R F'`` (a second small system when there is a residual), and the
+   tyre compressions ``δ = P/K_t + r + w − y_d`` (m).
+
+What does not depend on the profile (ψ, ``G``, ``R``, ``A⁻¹`` …) is formed once per step by
+:func:`step_geometry`; :func:`advance` marches a block of steps for every profile.
+
+Unilateral contact: a tyre whose end-of-step force would be negative, or whose wheel is above
+the surface (``δ < 0``), is out of contact for the step: it carries nothing (``F = 0``: the deck
+loses the axle's load and the axle feels ``−P``, its weight) and its spring and damper leave the
+step. A profile's step is repeated until its contact set is the one its own forces and gaps
+give, at most :data:`MAX_CONTACT_ITERATIONS` times (a step that does not settle is counted).
+
+Arrays hold the profile index last and contiguous and every inner loop runs over profiles, so
+a batch of profiles is computed in SIMD lanes. Tuples of arrays are unpacked once per call and
+there are no slice assignments: in numba both cost far more than the arithmetic of a step.
+Sums may be fused into multiply-adds (:data:`FAST_MATH`), never reordered: a profile gets the
+same arithmetic whatever the batch, so results do not depend on how profiles are batched.
+"""
+
+from __future__ import annotations
+
+from collections import namedtuple
+
+import numpy as np
+from numba import njit
+
+MAX_CONTACT_ITERATIONS = 12
+FAST_MATH = {"contract"}   # fused multiply-adds only: no reordering, NaN and inf keep their meaning
+
+Scheme = namedtuple("Scheme", "A_M A_C m c w0 w1 L0 L1")
+"""The integrator's coefficients (:class:`engine.integrators.Integrator`): floats, ``m``, ``c``, ``L0`` (3,), ``L1`` (3, 3)."""
+
+Deck = namedtuple("Deck", "length element_length inv_D modal_damping dof_modes residual_flexibility "
+                          "residual_moments residual_deflections has_residual")
+"""Bridge tables: length and element length (m), ``1/D`` and ``c_m`` (1/s) per kept mode, and the
+:class:`engine.modal.ModalBasis` tables over all nodal DOFs."""
+
+Axles = namedtuple("Axles", "P kt ct h dof Q Rv V")
+"""Per axle ``P`` (N), ``kt`` (N/m), ``ct`` (N·s/m), ``h = kt + A_C ct``, vehicle ``dof``; the vehicle's
+``Q`` (n_v, 3 n_v), ``Rv = S⁻¹E`` (n_v, n_axles) and ``V = EᵀS⁻¹E`` (n_axles, n_axles). A moving force has
+no vehicle DOF and an empty ``dof``."""
+
+Path = namedtuple("Path", "X road_index road_weight speed first_coupled")
+"""Axle positions ``X`` (n_t, n_axles) in m, road interpolation (interval, weight) per step and axle,
+speed (m/s) and the first step that has an axle on the deck at its start or end."""
+
+State = namedtuple("State", "bridge vehicle contact q")
+"""At the current step, profile index last: ``bridge`` (3, n_modes, n_p) = (η, η̇, η̈); ``vehicle``
+(3, n_v, n_p); ``contact`` (n_axles, n_p), 1.0 in contact; ``q`` (n_axles, n_p) road forces (N)."""
+
+Outputs = namedtuple("Outputs", "eta eta_rate forces theta_forces start_loads vehicle vehicle_rate contact "
+                                "compression road deck moment_lines deflection_lines unsettled")
+"""One entry per step end of a block of B steps, profile index last: ``eta``, ``eta_rate`` (n_modes, B, n_p);
+``forces`` (N), the θ-point tyre forces ``theta_forces`` (N) and the loads kept at the step's start
+position ``start_loads`` (N, ``P + q⁰`` in contact), ``contact``, ``compression`` (m), ``road`` (m),
+``deck`` (deck displacement under the tyre, m) (B, n_axles, n_p); ``vehicle``, ``vehicle_rate`` (B, n_v, n_p); residual influence lines of the moments
+(N·m/N) and deflections (m/N) at the step's end (B, n_axles, n_nodes); ``unsettled`` (n_p,) a count.
+Without histories only ``eta``, ``forces``, the influence lines and ``unsettled`` are written."""
+
+Geometry = namedtuple("Geometry", "element shape psi psi0 G R A A_inv B1 B1_inv correction")
+"""What a step shares between all profiles (:func:`step_geometry`)."""
+
+Work = namedtuple("Work", "xs zb proj_x proj_z b F xf zv F1 delta r1 q1 w_deck lifted column")
+"""Scratch and end-of-step results of :func:`coupled_step`, profile index last; ``lifted`` (n_p,) 1.0 for a
+profile with a tyre out of contact; ``column`` (n_axles,) for the small systems solved one by one."""
+
+
+@njit(cache=True, nogil=True, fastmath=FAST_MATH)
+def shapes_under_axles(x_row, deck, element, shape, psi):
+    """Element, Hermite values N(ξ) and kept-mode shapes ψ = Φᵀ N under every axle at ``x_row`` (m).
+
+    Off the deck (x < 0 or x > L): element -1, N = 0, ψ = 0.
+    """
+    length, le, dof_modes = deck.length, deck.element_length, deck.dof_modes
+    n_el = dof_modes.shape[0] // 2 - 1
+    for i in range(x_row.shape[0]):
+        x = x_row[i]
+        for mode in range(psi.shape[1]):
+            psi[i, mode] = 0.0
+        for d in range(4):
+            shape[i, d] = 0.0
+        element[i] = -1
+        if x < 0.0 or x > length:
+            continue
+        el = min(max(int(np.floor(x / le)), 0), n_el - 1)
+        xi = min(max(x / le - el, 0.0), 1.0)
+        xi2 = xi * xi
+        xi3 = xi2 * xi
+        element[i] = el
+        shape[i, 0] = 1.0 - 3.0 * xi2 + 2.0 * xi3
+        shape[i, 1] = le * (xi - 2.0 * xi2 + xi3)
+        shape[i, 2] = 3.0 * xi2 - 2.0 * xi3
+        shape[i, 3] = le * (xi3 - xi2)
+        for d in range(4):
+            for mode in range(psi.shape[1]):
+                psi[i, mode] += shape[i, d] * dof_modes[2 * el + d, mode]
+
+
+@njit(cache=True, nogil=True, fastmath=FAST_MATH)
+def residual_lines(table, element, shape, out):
+    """``out[i, node] = Σ_d N_i,d · table[dof_d, node]``: a residual influence line per axle (zero off the deck)."""
+    for i in range(element.shape[0]):
+        for node in range(table.shape[1]):
+            out[i, node] = 0.0
+        if element[i] >= 0:
+            for d in range(4):
+                for node in range(table.shape[1]):
+                    out[i, node] += shape[i, d] * table[2 * element[i] + d, node]
+
+
+@njit(cache=True, nogil=True)
+def _invert(A, out):
+    """``out = A⁻¹`` by Gauss–Jordan elimination without pivoting (``A`` has positive leading minors)."""
+    k = A.shape[0]
+    M = A.copy()
+    for i in range(k):
+        for j in range(k):
+            out[i, j] = 1.0 if i == j else 0.0
+    for col in range(k):
+        pivot = 1.0 / M[col, col]
+        for j in range(k):
+            M[col, j] *= pivot
+            out[col, j] *= pivot
+        for row in range(k):
+            f = M[row, col]
+            if row != col and f != 0.0:
+                for j in range(k):
+                    M[row, j] -= f * M[col, j]
+                    out[row, j] -= f * out[col, j]
+
+
+@njit(cache=True, nogil=True)
+def _solve_in_contact(A, b, on, out):
+    """``A_SS F_S = b_S`` over the tyres in contact (``on`` 1.0) and ``F = 0`` for the others, into ``out``.
+
+    Gaussian elimination without pivoting: ``A`` is the identity plus a positive diagonal times a
+    symmetric positive semi-definite matrix, so its leading principal minors are positive.
+    """
+    k = b.shape[0]
+    M = np.empty((k, k))
+    r = np.empty(k)
+    for i in range(k):
+        r[i] = b[i] * on[i]
+        for j in range(k):
+            M[i, j] = A[i, j] * on[i] * on[j] + (1.0 - on[i] if i == j else 0.0)
+    for col in range(k):
+        for row in range(col + 1, k):
+            f = M[row, col] / M[col, col]
+            if f != 0.0:
+                for j in range(col, k):
+                    M[row, j] -= f * M[col, j]
+                r[row] -= f * r[col]
+    for row in range(k - 1, -1, -1):
+        s = r[row]
+        for j in range(row + 1, k):
+            s -= M[row, j] * out[j]
+        out[row] = s / M[row, row]
+
+
+@njit(cache=True, nogil=True, fastmath=FAST_MATH)
+def step_geometry(x_next, scheme, deck, axles, g):
+    """The step's geometry shared by all profiles, into ``g`` (:data:`Geometry`).
+
+    Shapes ψ under the axles at the step's end ``x_next`` (m; ``psi0`` must hold those of the
+    step's start), ``G = ψᵀD⁻¹ψ``, the residual flexibility ``R`` between axles,
+    ``A = I + H(G + V) + K_t R``, ``B1 = I + K_t R``, their inverses, and the load-position
+    correction ``w0 (ψ⁰ − ψ)/D`` per axle and mode.
+    """
+    P, kt, ct, h, dof, Q, Rv, V = axles
+    element, shape, psi, psi0, G, R, A, A_inv, B1, B1_inv, correction = g
+    w0 = scheme.w0
+    length, le, inv_D, modal_damping, dof_modes, residual_flexibility, _, _, has_residual = deck
+    n_axles = P.shape[0]
+    n_modes = psi.shape[1]
+    shapes_under_axles(x_next, deck, element, shape, psi)
+    for i in range(n_axles):
+        for mode in range(n_modes):
+            correction[i, mode] = w0 * (psi0[i, mode] - psi[i, mode]) * inv_D[mode]
+        for j in range(n_axles):
+            s = 0.0
+            for mode in range(n_modes):
+                s += psi[i, mode] * psi[j, mode] * inv_D[mode]
+            G[i, j] = s
+            r = 0.0
+            if has_residual and element[i] >= 0 and element[j] >= 0:
+                for d in range(4):
+                    for e in range(4):
+                        r += (shape[i, d] * residual_flexibility[2 * element[i] + d, 2 * element[j] + e]
+                              * shape[j, e])
+            R[i, j] = r
+    if dof.shape[0] > 0:
+        for i in range(n_axles):
+            for j in range(n_axles):
+                A[i, j] = (1.0 if i == j else 0.0) + h[i] * (G[i, j] + V[i, j]) + kt[i] * R[i, j]
+                B1[i, j] = (1.0 if i == j else 0.0) + kt[i] * R[i, j]
+        _invert(A, A_inv)
+        _invert(B1, B1_inv)
+
+
+@njit(cache=True, nogil=True, fastmath=FAST_MATH)
+def coupled_step(p0, p1, t, coupled, scheme, deck, axles, path, heights, slopes, state, new_bridge, new_vehicle,
+                 g, w):
+    """The step t → t+1 of the module docstring for profiles ``p0 .. p1-1``, each with its contact set.
+
+    Reads the states at t (``state``) and the step's geometry ``g`` (:func:`step_geometry`); writes the
+    states at t+1 into ``new_bridge`` (3, n_modes, n_p) and ``new_vehicle`` (3, n_v, n_p) and, into ``w``,
+    the end-of-step tyre forces ``F1`` (N; for a tyre out of contact the force it would have),
+    compressions ``delta`` (m), road heights ``r1`` (m) and forces ``q1`` (N) and deck displacements
+    under the tyres ``w_deck`` (m), all (n_axles, n_p). ``coupled`` False: the bridge is at rest and
+    no axle is on it (the approach). Every inner loop runs over profiles.
+    """
+    # tuples are unpacked once: reading an array out of a tuple inside a loop costs a reference count
+    A_M, A_C, m, c, w0, w1, L0, L1 = scheme
+    P, kt, ct, h, dof, Q, Rv, V = axles
+    length, le, inv_D, modal_damping, dof_modes, residual_flexibility, _, _, has_residual = deck
+    X, road_index, road_weight, speed, first_coupled = path
+    element, shape, psi, psi0, G, R, A, A_inv, B1, B1_inv, correction = g
+    xs, zb, proj_x, proj_z, b, F, xf, zv, F1, delta, r1, q1, w_deck, lifted, column = w
+    bridge, vehicle, on, q0 = state
+    n_axles = P.shape[0]
+    n_modes = psi.shape[1]
+    nv = Q.shape[0]
+    dynamic = dof.shape[0] > 0          # False for a moving force: F = P, no vehicle DOF
+    m0, m1, m2, c0, c1, c2 = m[0], m[1], m[2], c[0], c[1], c[2]
+
+    any_lifted = False                  # profiles with a tyre out of contact get their small systems one by one
+    for p in range(p0, p1):
+        lifted[p] = 0.0
+    for i in range(n_axles):
+        for p in range(p0, p1):
+            if on[i, p] == 0.0:
+                lifted[p] = 1.0
+                any_lifted = True
+
+    # road heights and forces under the tyres at t+1
+    if dynamic:
+        for i in range(n_axles):
+            j = road_index[t + 1, i]
+            wgt = road_weight[t + 1, i]
+            k_t, c_v = kt[i], ct[i] * speed
+            for p in range(p0, p1):
+                r = heights[j, p] + (heights[j + 1, p] - heights[j, p]) * wgt
+                r1[i, p] = r
+                q1[i, p] = k_t * r + c_v * (slopes[j, p] + (slopes[j + 1, p] - slopes[j, p]) * wgt)
+
+    # 1. the deck's free θ-displacement x_s and its projections under the tyres, ψᵀx_s and ψᵀ(c·s_b)
+    for i in range(n_axles):
+        for p in range(p0, p1):
+            proj_x[i, p] = 0.0
+            proj_z[i, p] = 0.0
+    if coupled:
+        for mode in range(n_modes):
+            d_inv, damping = inv_D[mode], modal_damping[mode]
+            for p in range(p0, p1):
+                u, v, a = bridge[0, mode, p], bridge[1, mode, p], bridge[2, mode, p]
+                z = c0 * u + c1 * v + c2 * a
+                zb[mode, p] = z
+                xs[mode, p] = d_inv * (m0 * u + m1 * v + m2 * a + damping * z)
+            for i in range(n_axles):
+                corr = correction[i, mode]
+                if corr != 0.0:
+                    static = P[i]
+                    for p in range(p0, p1):
+                        xs[mode, p] -= corr * on[i, p] * (static + q0[i, p])
+            for i in range(n_axles):
+                s = psi[i, mode]
+                if s != 0.0:
+                    for p in range(p0, p1):
+                        proj_x[i, p] += s * xs[mode, p]
+                        proj_z[i, p] += s * zb[mode, p]
+
+    if dynamic:
+        # 2. the vehicle's free θ-displacement x_f = Q s_v, and c·s_v
+        for d in range(nv):
+            for p in range(p0, p1):
+                xf[d, p] = 0.0
+                zv[d, p] = c0 * vehicle[0, d, p] + c1 * vehicle[1, d, p] + c2 * vehicle[2, d, p]
+            for k in range(3):
+                for col in range(nv):
+                    coef = Q[d, k * nv + col]
+                    for p in range(p0, p1):
+                        xf[d, p] += coef * vehicle[k, col, p]
+
+        # 3. the θ-point tyre forces: A F = b
+        for i in range(n_axles):
+            d = dof[i]
+            static = P[i]                    # P + h V P: the static loads through the vehicle's compliance
+            for j in range(n_axles):
+                static += h[i] * V[i, j] * P[j]
+            h_i, c_i = h[i], ct[i]
+            for p in range(p0, p1):
+                b[i, p] = (static + w0 * q0[i, p] + w1 * q1[i, p] + h_i * (proj_x[i, p] - xf[d, p])
+                           - c_i * (proj_z[i, p] - zv[d, p]))
+        for i in range(n_axles):
+            for p in range(p0, p1):
+                F[i, p] = 0.0
+            for j in range(n_axles):
+                coef = A_inv[i, j]
+                for p in range(p0, p1):
+                    F[i, p] += coef * b[j, p]
+        if any_lifted:
+            for p in range(p0, p1):
+                if lifted[p] != 0.0:
+                    _solve_in_contact(A, b[:, p].copy(), on[:, p].copy(), column)
+                    for i in range(n_axles):
+                        F[i, p] = column[i]
+    else:
+        for i in range(n_axles):
+            for p in range(p0, p1):
+                F[i, p] = P[i]
+
+    # 4. θ-point displacements and the new states s ← L0 x + L1 s
+    if coupled:
+        for mode in range(n_modes):
+            for p in range(p0, p1):
+                zb[mode, p] = xs[mode, p]            # zb now holds x_b = x_s − D⁻¹ Σ_i ψ_i F_i
+            for i in range(n_axles):
+                coef = inv_D[mode] * psi[i, mode]
+                if coef != 0.0:
+                    for p in range(p0, p1):
+                        zb[mode, p] -= coef * F[i, p]
+            for p in range(p0, p1):
+                x, u, v, a = zb[mode, p], bridge[0, mode, p], bridge[1, mode, p], bridge[2, mode, p]
+                new_bridge[0, mode, p] = L0[0] * x + L1[0, 0] * u + L1[0, 1] * v + L1[0, 2] * a
+                new_bridge[1, mode, p] = L0[1] * x + L1[1, 0] * u + L1[1, 1] * v + L1[1, 2] * a
+                new_bridge[2, mode, p] = L0[2] * x + L1[2, 0] * u + L1[2, 1] * v + L1[2, 2] * a
+    for d in range(nv):
+        for i in range(n_axles):                     # xf now holds x_v = x_f + R_v (F − P)
+            coef = Rv[d, i]
+            if coef != 0.0:
+                static = P[i]
+                for p in range(p0, p1):
+                    xf[d, p] += coef * (F[i, p] - static)
+        for p in range(p0, p1):
+            x, y, yd, ydd = xf[d, p], vehicle[0, d, p], vehicle[1, d, p], vehicle[2, d, p]
+            new_vehicle[0, d, p] = L0[0] * x + L1[0, 0] * y + L1[0, 1] * yd + L1[0, 2] * ydd
+            new_vehicle[1, d, p] = L0[1] * x + L1[1, 0] * y + L1[1, 1] * yd + L1[1, 2] * ydd
+            new_vehicle[2, d, p] = L0[2] * x + L1[2, 0] * y + L1[2, 1] * yd + L1[2, 2] * ydd
+
+    # 5. end-of-step tyre forces F' (for a tyre out of contact: the force it would have) and compressions δ
+    if not dynamic:
+        for i in range(n_axles):
+            for p in range(p0, p1):
+                F1[i, p] = P[i]
+        return
+    rate = proj_z                                    # reused: the deck's velocity under the tyres, ψᵀη̇
+    for i in range(n_axles):
+        for p in range(p0, p1):
+            w_deck[i, p] = 0.0
+            rate[i, p] = 0.0
+        if coupled:
+            for mode in range(n_modes):
+                s = psi[i, mode]
+                if s != 0.0:
+                    for p in range(p0, p1):
+                        w_deck[i, p] += s * new_bridge[0, mode, p]
+                        rate[i, p] += s * new_bridge[1, mode, p]
+        d = dof[i]
+        static, k_t, c_t = P[i], kt[i], ct[i]
+        for p in range(p0, p1):
+            F1[i, p] = (static + q1[i, p] + k_t * (w_deck[i, p] - new_vehicle[0, d, p])
+                        + c_t * (rate[i, p] - new_vehicle[1, d, p]))
+    if has_residual and coupled:                     # the deck under a tyre also moves by −R F': B1 F' = F'_free
+        free = proj_x                                # reused: the forces without the residual coupling
+        for i in range(n_axles):
+            for p in range(p0, p1):
+                free[i, p] = F1[i, p]
+                F1[i, p] = 0.0
+        for i in range(n_axles):
+            for j in range(n_axles):
+                coef = B1_inv[i, j]
+                for p in range(p0, p1):
+                    F1[i, p] += coef * free[j, p]
+        if any_lifted:
+            for p in range(p0, p1):
+                if lifted[p] != 0.0:
+                    _solve_in_contact(B1, free[:, p].copy(), on[:, p].copy(), column)
+                    for i in range(n_axles):
+                        F1[i, p] = column[i]
+        for i in range(n_axles):                     # w −= R F' (the tyres in contact)
+            for j in range(n_axles):
+                coef = R[i, j]
+                if coef != 0.0:
+                    for p in range(p0, p1):
+                        w_deck[i, p] -= coef * F1[j, p] * on[j, p]
+        if any_lifted:                               # a tyre out of contact would feel the others' residual
+            for i in range(n_axles):
+                k_t = kt[i]
+                for p in range(p0, p1):
+                    if on[i, p] == 0.0:
+                        F1[i, p] = free[i, p] + k_t * _residual_here(R, F1, on, i, p)
+    for i in range(n_axles):
+        d = dof[i]
+        static = P[i] / kt[i]
+        for p in range(p0, p1):
+            delta[i, p] = static + r1[i, p] + w_deck[i, p] - new_vehicle[0, d, p]
+
+
+@njit(cache=True, nogil=True)
+def _residual_here(R, F1, on, i, p):
+    """``−Σ_j R_ij F'_j`` over the tyres in contact: the residual deck displacement under tyre ``i`` (m)."""
+    s = 0.0
+    for j in range(R.shape[0]):
+        s -= R[i, j] * F1[j, p] * on[j, p]
+    return s
+
+
+@njit(cache=True, nogil=True)
+def _settle_contact(p, t, coupled, scheme, deck, axles, path, heights, slopes, state, new_bridge, new_vehicle,
+                    g, w):
+    """Repeat profile ``p``'s step until its contact set is the one its end-of-step forces and gaps give
+    (a tyre is in contact when both its force and its compression are ≥ 0). Returns True if it settled."""
+    on = state.contact
+    F1, delta = w.F1, w.delta
+    for _ in range(MAX_CONTACT_ITERATIONS):
+        changed = False
+        for i in range(on.shape[0]):
+            now = 1.0 if (delta[i, p] >= 0.0 and F1[i, p] >= 0.0) else 0.0
+            if now != on[i, p]:
+                on[i, p] = now
+                changed = True
+        if not changed:
+            return True
+        coupled_step(p, p + 1, t, coupled, scheme, deck, axles, path, heights, slopes, state, new_bridge,
+                     new_vehicle, g, w)
+    return False
+
+
+@njit(cache=True, nogil=True)
+def advance(t0, t1, scheme, deck, axles, path, heights, slopes, state, spare_bridge, spare_vehicle, out,
+            unilateral, histories, g, w):
+    """March steps ``t0 .. t1-1`` for every profile; the end state of step ``t`` goes to entry ``t - t0`` of ``out``.
+
+    ``state`` holds the state at ``t0`` (``g.psi`` the shapes under the axles there) and is left at
+    ``t1``; ``spare_bridge``/``spare_vehicle`` have the shapes of ``state.bridge``/``state.vehicle``
+    and are zero while the bridge is at rest. ``unilateral``: tyres may lift off; ``histories``:
+    write every output, else only what the moment envelope needs.
+    """
+    bridge, vehicle, contact, q = state
+    eta, eta_rate, forces, theta_forces, start_loads, out_vehicle, out_rate, out_contact, compression, road, \
+        deck_out, moment_lines, deflection_lines, unsettled = out
+    element, shape, psi, psi0 = g.element, g.shape, g.psi, g.psi0
+    F1, delta, r1, q1, w_deck, F = w.F1, w.delta, w.r1, w.q1, w.w_deck, w.F
+    X, first_coupled = path.X, path.first_coupled
+    residual_moments, residual_deflections, has_residual = deck.residual_moments, deck.residual_deflections, \
+        deck.has_residual
+    n_axles, n_p = contact.shape
+    n_modes = bridge.shape[1]
+    n_v = vehicle.shape[1]
+    dynamic = axles.dof.shape[0] > 0
+    for t in range(t0, t1):
+        coupled = t >= first_coupled
+        if coupled or t == t0:        # before the deck the geometry (nothing on it) is the same every step
+            for i in range(n_axles):
+                for mode in range(n_modes):
+                    psi0[i, mode] = psi[i, mode]
+            step_geometry(X[t + 1], scheme, deck, axles, g)
+        coupled_step(0, n_p, t, coupled, scheme, deck, axles, path, heights, slopes, state, spare_bridge,
+                     spare_vehicle, g, w)
+        if unilateral and dynamic:
+            for p in range(n_p):
+                if not _settle_contact(p, t, coupled, scheme, deck, axles, path, heights, slopes, state,
+                                       spare_bridge, spare_vehicle, g, w):
+                    unsettled[p] += 1
+        # the step's end becomes the current state, and the outputs
+        row = t - t0
+        for s in range(3):
+            if coupled:
+                for mode in range(n_modes):
+                    for p in range(n_p):
+                        bridge[s, mode, p] = spare_bridge[s, mode, p]
+            for d in range(n_v):
+                for p in range(n_p):
+                    vehicle[s, d, p] = spare_vehicle[s, d, p]
+        for mode in range(n_modes):
+            for p in range(n_p):
+                eta[mode, row, p] = bridge[0, mode, p]
+        for i in range(n_axles):
+            static = axles.P[i]
+            for p in range(n_p):
+                forces[row, i, p] = F1[i, p] * contact[i, p]
+                theta_forces[row, i, p] = F[i, p]
+                start_loads[row, i, p] = contact[i, p] * (static + q[i, p])
+                if dynamic:
+                    q[i, p] = q1[i, p]
+        if has_residual:
+            residual_lines(residual_moments, element, shape, moment_lines[row])
+            residual_lines(residual_deflections, element, shape, deflection_lines[row])
+        if histories:
+            for mode in range(n_modes):
+                for p in range(n_p):
+                    eta_rate[mode, row, p] = bridge[1, mode, p]
+            for d in range(n_v):
+                for p in range(n_p):
+                    out_vehicle[row, d, p] = vehicle[0, d, p]
+                    out_rate[row, d, p] = vehicle[1, d, p]
+            for i in range(n_axles):
+                for p in range(n_p):
+                    out_contact[row, i, p] = contact[i, p]
+                    if dynamic:
+                        compression[row, i, p] = delta[i, p]
+                        road[row, i, p] = r1[i, p]
+                        deck_out[row, i, p] = w_deck[i, p]
+
+
+def geometry_buffers(n_axles: int, n_modes: int) -> Geometry:
+    """Work arrays of :func:`step_geometry`."""
+    square = lambda: np.zeros((n_axles, n_axles))  # noqa: E731
+    return Geometry(np.full(n_axles, -1, dtype=np.int64), np.zeros((n_axles, 4)), np.zeros((n_axles, n_modes)),
+                    np.zeros((n_axles, n_modes)), square(), square(), square(), square(), square(), square(),
+                    np.zeros((n_axles, n_modes)))
+
+
+def step_buffers(n_axles: int, n_modes: int, n_v: int, n_p: int) -> Work:
+    """Scratch and results of :func:`coupled_step` (profile index last)."""
+    axle = lambda: np.zeros((n_axles, n_p))  # noqa: E731
+    return Work(np.zeros((n_modes, n_p)), np.zeros((n_modes, n_p)), axle(), axle(), axle(), axle(),
+                np.zeros((n_v, n_p)), np.zeros((n_v, n_p)), axle(), axle(), axle(), axle(), axle(), np.zeros(n_p),
+                np.zeros(n_axles))

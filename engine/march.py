@@ -1,0 +1,396 @@
+"""One driver for every use of the kernel: a crossing is marched block by block and each
+block of end-of-step states goes to a *reducer* — :class:`Histories` keeps everything,
+:class:`MomentEnvelope` only the extremes the factors need.
+
+:func:`march` starts either at rest at the first step (the approach is stepped like the rest,
+the bridge skipped while nothing is on it) or, with ``entry``, at the first coupled step from a
+given vehicle state (:func:`engine.approach.entry_state`: the approach as one exact linear map,
+bilateral contact only).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from . import kernel
+from .coupling import VehicleTables, vehicle_tables
+from .errors import InputError
+from .integrators import Integrator
+from .modal import ModalBasis
+from .road import RoadProfile
+from .vehicle import Vehicle
+
+CONTACT_MODELS = ("bilateral", "unilateral")
+BLOCK_VALUES = 4096   # step × profile entries per block: a block's states stay in the cache
+
+
+def check_contact(contact: str) -> str:
+    """``contact`` if it names a contact model, else :class:`InputError` naming ``contact``."""
+    if contact not in CONTACT_MODELS:
+        raise InputError(f"contact: unknown model {contact!r} (choose from {', '.join(CONTACT_MODELS)})")
+    return contact
+
+
+def crossing_grid(bridge_length: float, vehicle: Vehicle, speed: float, approach: float,
+                  dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Time (s) and front-axle position (m) of every step of a crossing.
+
+    The front axle starts at ``-approach``; the run ends at the first step at which the last
+    axle has left the bridge (``x_last >= bridge_length``).
+    """
+    distance = approach + bridge_length + vehicle.length
+    n_steps = max(1, math.ceil(distance / (speed * dt) - 1e-9))
+    time = np.arange(n_steps + 1) * dt
+    return time, -approach + speed * time
+
+
+def first_coupled_step(bridge_length: float, X: np.ndarray) -> int:
+    """First step whose start or end has an axle on the deck (``len(X) - 1`` if none): before it the bridge is at rest."""
+    on_deck = np.any((X >= 0.0) & (X <= bridge_length), axis=1)
+    coupled = on_deck[:-1] | on_deck[1:]
+    return int(np.argmax(coupled)) if np.any(coupled) else len(X) - 1
+
+
+@dataclass(eq=False)
+class Crossing:
+    """What every march of one crossing shares: the modal basis, the vehicle and its scheme tables, the
+    time grid, the axle positions ``X`` (n_t, n_axles) in m and the road's interpolation at them."""
+
+    basis: ModalBasis
+    vehicle: Vehicle
+    tables: VehicleTables
+    speed: float
+    time: np.ndarray
+    front: np.ndarray
+    X: np.ndarray
+    road: RoadProfile
+    road_index: np.ndarray
+    road_weight: np.ndarray
+    first_coupled: int
+
+    @property
+    def integrator(self) -> Integrator:
+        return self.tables.integrator
+
+    @property
+    def n_t(self) -> int:
+        return len(self.time)
+
+    def road_at(self, values: np.ndarray) -> np.ndarray:
+        """``values`` (n_p, n_samples) of the road grid interpolated under every axle: (n_p, n_t, n_axles)."""
+        j, w = self.road_index, self.road_weight
+        left = values[:, j]
+        return left + (values[:, j + 1] - left) * w
+
+
+def make_crossing(basis: ModalBasis, vehicle: Vehicle, speed: float, road: RoadProfile, approach: float,
+                  integrator: Integrator) -> Crossing:
+    """The :class:`Crossing` of ``vehicle`` at ``speed`` (m/s) from ``-approach`` (m) over ``road``."""
+    time, front = crossing_grid(basis.model.length, vehicle, speed, approach, integrator.dt)
+    X = front[:, None] - vehicle.axle_offsets[None, :]
+    index, weight = road.interpolation(X)
+    return Crossing(basis, vehicle, vehicle_tables(vehicle, integrator), float(speed), time, front, X, road,
+                    index.reshape(X.shape), weight.reshape(X.shape), first_coupled_step(basis.model.length, X))
+
+
+def _kernel_inputs(c: Crossing):
+    I, b, v = c.integrator, c.basis, c.tables
+    scheme = kernel.Scheme(float(I.A_M), float(I.A_C), np.asarray(I.m_coef, float), np.asarray(I.c_coef, float),
+                           float(I.load_weights[0]), float(I.load_weights[1]), np.asarray(I.L0, float),
+                           np.ascontiguousarray(I.L1, dtype=float))
+    omega2 = b.omega**2
+    inv_D = 1.0 / (omega2 + I.A_M + I.A_C * b.modal_damping)
+    deck = kernel.Deck(float(b.model.length), float(b.model.bridge.element_length), inv_D, b.modal_damping,
+                       b.dof_modes, b.residual_flexibility, b.residual_moments, b.residual_deflections,
+                       not b.complete)
+    axles = kernel.Axles(v.P, v.kt, v.ct, v.h, v.dof, v.Q, v.Rv, v.V)
+    path = kernel.Path(c.X, c.road_index.astype(np.int64), c.road_weight, c.speed, c.first_coupled)
+    return scheme, deck, axles, path
+
+
+def _outputs(n: int, n_p: int, n_modes: int, n_axles: int, n_v: int, n_nodes: int, histories: bool):
+    full = n if histories else 0
+    return kernel.Outputs(
+        np.zeros((n_modes, n, n_p)), np.zeros((n_modes, full, n_p)), np.zeros((n, n_axles, n_p)),
+        np.zeros((n, n_axles, n_p)), np.zeros((n, n_axles, n_p)),
+        np.zeros((full, n_v, n_p)), np.zeros((full, n_v, n_p)), np.zeros((full, n_axles, n_p)),
+        np.zeros((full, n_axles, n_p)), np.zeros((full, n_axles, n_p)), np.zeros((full, n_axles, n_p)),
+        np.zeros((n, n_axles, n_nodes)), np.zeros((n, n_axles, n_nodes)), np.zeros(n_p))
+
+
+def march(c: Crossing, reducer, contact: str = "bilateral", entry: np.ndarray | None = None,
+          heights: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+    """Integrate crossing ``c`` for every profile of its road and feed ``reducer`` block by block.
+
+    Parameters
+    ----------
+    c : the crossing (:func:`make_crossing`).
+    reducer : an object with ``start(c, state, t0)``, ``add(row, n, out)`` and ``histories`` (whether it
+        needs every output); ``add`` gets the end states of steps ``row - 1 .. row + n - 2``, i.e. the
+        states at time indices ``row .. row + n - 1`` (:data:`engine.kernel.Outputs`).
+    contact : ``"bilateral"`` or ``"unilateral"`` tyres.
+    entry : optional (3·n_v, n_p) vehicle state (m, m/s, m/s²) at the first coupled step; then the
+        approach is not stepped. Bilateral contact only.
+    heights : the road's heights and slopes as (n_samples, n_p) C arrays, if already made.
+
+    Returns
+    -------
+    (n_p,) number of steps whose contact set did not settle (always 0 for bilateral contact).
+    """
+    check_contact(contact)
+    unilateral = contact == "unilateral"
+    if entry is not None and unilateral:
+        raise ValueError("march: an entry state assumes bilateral contact on the approach")
+    road = c.road
+    n_p = road.n_profiles
+    if heights is None:
+        heights = (np.ascontiguousarray(road.heights.T), np.ascontiguousarray(road.slopes.T))
+    scheme, deck, axles, path = _kernel_inputs(c)
+    n_modes, n_axles, n_v, n_nodes = c.basis.n_modes, len(c.tables.P), c.tables.n_v, c.basis.model.n_nodes
+    state = kernel.State(np.zeros((3, n_modes, n_p)), np.zeros((3, n_v, n_p)), np.ones((n_axles, n_p)),
+                         np.zeros((n_axles, n_p)))
+    g = kernel.geometry_buffers(n_axles, n_modes)
+    t0 = 0
+    if entry is not None:
+        t0 = c.first_coupled
+        state.vehicle[:] = np.asarray(entry, dtype=float).reshape(3, n_v, n_p)
+    _start(t0, deck, axles, path, heights[0], heights[1], state, g.psi)
+    reducer.start(c, state, t0)
+    histories = bool(reducer.histories)
+    block = int(np.clip(BLOCK_VALUES // max(1, n_p), 8, 512))
+    out = _outputs(block, n_p, n_modes, n_axles, n_v, n_nodes, histories)
+    w = kernel.step_buffers(n_axles, n_modes, n_v, n_p)
+    spare_bridge, spare_vehicle = np.zeros_like(state.bridge), np.zeros_like(state.vehicle)
+    for start in range(t0, c.n_t - 1, block):
+        stop = min(c.n_t - 1, start + block)
+        kernel.advance(start, stop, scheme, deck, axles, path, heights[0], heights[1], state, spare_bridge,
+                       spare_vehicle, out, unilateral, histories, g, w)
+        reducer.add(start + 1, stop - start, out)
+    return out.unsettled.copy()
+
+
+@njit(cache=True, nogil=True)
+def _start(t, deck, axles, path, heights, slopes, state, psi):
+    """Shapes under the axles (into ``psi``) and road forces (into ``state.q``) at the starting step ``t``."""
+    element = np.zeros(psi.shape[0], dtype=np.int64)
+    shape = np.zeros((psi.shape[0], 4))
+    kernel.shapes_under_axles(path.X[t], deck, element, shape, psi)
+    if axles.dof.shape[0] == 0:
+        return
+    for i in range(state.q.shape[0]):
+        j = path.road_index[t, i]
+        wgt = path.road_weight[t, i]
+        for p in range(state.q.shape[1]):
+            r = heights[j, p] + (heights[j + 1, p] - heights[j, p]) * wgt
+            s = slopes[j, p] + (slopes[j + 1, p] - slopes[j, p]) * wgt
+            state.q[i, p] = axles.kt[i] * r + axles.ct[i] * (path.speed * s)
+
+
+def _residual_scheme(c: Crossing) -> np.ndarray:
+    """Coefficients of the residual modes' step (:func:`_residual_step`): the scheme applied to an
+    inertia-free mode whose damping is the Rayleigh stiffness term, ``τ ẏ + y = y_static`` with
+    ``τ = β`` (s)."""
+    I, tau = c.integrator, c.basis.model.beta
+    return np.concatenate([[I.load_weights[0], I.load_weights[1], 1.0 / (1.0 + tau * I.A_C), tau],
+                           I.c_coef, I.L0, I.L1.ravel()]).astype(float)
+
+
+def start_forces(c: Crossing, state) -> np.ndarray:
+    """Tyre forces (N) at the march's first step, deck at rest: ``P + q − K_t y − C_t ẏ``, (n_axles, n_p)."""
+    v = c.tables
+    n_p = state.contact.shape[1]
+    if not v.dynamic:
+        return np.repeat(v.P[:, None], n_p, axis=1)
+    y, yd = state.vehicle[0][v.dof], state.vehicle[1][v.dof]
+    return v.P[:, None] + state.q - v.kt[:, None] * y - v.ct[:, None] * yd
+
+
+class Residual:
+    """The residual modes' contribution to one nodal quantity (moments or deflections).
+
+    The residual modes are stepped by the scheme itself, as modes without inertia whose damping is
+    the Rayleigh stiffness term (time constant ``τ = β``, which does not vanish for high modes: a
+    purely static residual would lag the full solution by β). They share τ, so one step per node
+    does for all of them: at the θ-point their static response is
+    ``S_θ = −Σ_i [lines_i F_θ,i + w0 (lines_i⁰ − lines_i) L_i]`` with ``F_θ`` the step's θ-point tyre
+    forces, ``L`` the loads the scheme keeps at the step's start position and ``lines``/``lines⁰``
+    the residual influence lines at the step's end/start (:func:`engine.kernel.residual_lines`).
+    State (value, rate, acceleration) per node and profile, zero at rest.
+    """
+
+    def __init__(self, c: Crossing, table: np.ndarray, state, t0: int) -> None:
+        n_p, n_nodes = state.contact.shape[1], table.shape[1]
+        self.coef = _residual_scheme(c)
+        self.state = np.zeros((3, n_nodes, n_p))
+        n_axles = c.X.shape[1]
+        element, shape = np.zeros(n_axles, dtype=np.int64), np.zeros((n_axles, 4))
+        kernel.shapes_under_axles(c.X[t0], _kernel_inputs(c)[1], element, shape, np.zeros((n_axles, c.basis.n_modes)))
+        self.lines = np.zeros((n_axles, n_nodes))                 # at the start of the next step
+        kernel.residual_lines(table, element, shape, self.lines)
+
+    def add(self, lines: np.ndarray, theta_forces: np.ndarray, start_loads: np.ndarray, total: np.ndarray) -> None:
+        """Step through a block and add the residual to ``total`` (n_nodes, n, n_p): ``lines`` (n, n_axles,
+        n_nodes) at the steps' ends, ``theta_forces`` and ``start_loads`` (n, n_axles, n_p)."""
+        _residual_step(lines, theta_forces, start_loads, self.coef, self.state, self.lines, total)
+
+
+@njit(cache=True, nogil=True, fastmath={"contract"})
+def _residual_step(lines, theta_forces, start_loads, coef, state, lines0, total):
+    """``total[:, t, :] +=`` the residual response after step t (see :class:`Residual`); ``lines0`` holds the
+    lines at the first step's start and is left at the last step's end."""
+    w0, k1, tau = coef[0], coef[2], coef[3]
+    c0, c1, c2 = coef[4], coef[5], coef[6]
+    l0, l1, l2 = coef[7], coef[8], coef[9]
+    a00, a01, a02, a10, a11, a12, a20, a21, a22 = coef[10], coef[11], coef[12], coef[13], coef[14], coef[15], \
+        coef[16], coef[17], coef[18]
+    n, n_axles, n_p = theta_forces.shape
+    n_nodes = lines.shape[2]
+    load = np.empty(n_p)
+    for t in range(n):
+        for node in range(n_nodes):
+            for p in range(n_p):
+                load[p] = 0.0
+            for i in range(n_axles):
+                end, shift = lines[t, i, node], w0 * (lines0[i, node] - lines[t, i, node])
+                if end != 0.0 or shift != 0.0:
+                    for p in range(n_p):
+                        load[p] -= end * theta_forces[t, i, p] + shift * start_loads[t, i, p]
+            for p in range(n_p):
+                u, v, a = state[0, node, p], state[1, node, p], state[2, node, p]
+                x = k1 * (load[p] + tau * (c0 * u + c1 * v + c2 * a))
+                u1 = l0 * x + a00 * u + a01 * v + a02 * a
+                state[1, node, p] = l1 * x + a10 * u + a11 * v + a12 * a
+                state[2, node, p] = l2 * x + a20 * u + a21 * v + a22 * a
+                state[0, node, p] = u1
+                total[node, t, p] += u1
+        for i in range(n_axles):
+            for node in range(n_nodes):
+                lines0[i, node] = lines[t, i, node]
+
+
+class Histories:
+    """Reducer keeping every step (profile axis first; SI units, upward positive, sagging positive).
+
+    After :func:`march`: ``moments``, ``deflection`` (n_p, n_t, n_nodes); ``contact_forces``, ``in_contact``
+    (bool), ``compression`` (m, the tyre's compression including the static one; negative: the wheel
+    is above the surface), ``road_heights`` (n_p, n_t, n_axles); ``vehicle_displacements``,
+    ``vehicle_velocities`` (n_p, n_t, n_v). Steps before the march's start (an entry state) stay zero.
+    """
+
+    histories = True
+
+    def start(self, c: Crossing, state, t0: int) -> None:
+        n_p = state.contact.shape[1]
+        n_t, n_axles, n_nodes, n_v = c.n_t, c.X.shape[1], c.basis.model.n_nodes, c.tables.n_v
+        self.c = c
+        self.moments = np.zeros((n_p, n_t, n_nodes))
+        self.deflection = np.zeros((n_p, n_t, n_nodes))
+        self.contact_forces = np.zeros((n_p, n_t, n_axles))
+        self.in_contact = np.ones((n_p, n_t, n_axles), dtype=bool)
+        self.compression = np.zeros((n_p, n_t, n_axles))
+        self.vehicle_displacements = np.zeros((n_p, n_t, n_v))
+        self.vehicle_velocities = np.zeros((n_p, n_t, n_v))
+        self.road_heights = c.road_at(c.road.heights)
+        v = c.tables
+        self.vehicle_displacements[:, t0] = state.vehicle[0].T
+        self.vehicle_velocities[:, t0] = state.vehicle[1].T
+        self.contact_forces[:, t0] = start_forces(c, state).T
+        if v.dynamic:
+            self.compression[:, t0] = v.P / v.kt + self.road_heights[:, t0] - state.vehicle[0][v.dof].T
+        b = c.basis
+        if not b.complete:
+            self.residual = (Residual(c, b.residual_moments, state, t0), Residual(c, b.residual_deflections, state, t0))
+
+    def add(self, row: int, n: int, out) -> None:
+        b = self.c.basis
+        rows = slice(row, row + n)
+        eta = out.eta[:, :n]                                                 # (n_modes, n, n_p)
+        flat = eta.reshape(b.n_modes, -1)
+        moments = (b.moment_modes @ flat).reshape(b.model.n_nodes, n, -1)   # (n_nodes, n, n_p)
+        deflection = (b.deflection_modes @ flat).reshape(b.model.n_nodes, n, -1)
+        forces = out.forces[:n]                                              # (n, n_axles, n_p)
+        if not b.complete:
+            theta, start = out.theta_forces[:n], out.start_loads[:n]
+            self.residual[0].add(out.moment_lines[:n], theta, start, moments)
+            self.residual[1].add(out.deflection_lines[:n], theta, start, deflection)
+        self.moments[:, rows] = moments.transpose(2, 1, 0)
+        self.deflection[:, rows] = deflection.transpose(2, 1, 0)
+        self.contact_forces[:, rows] = forces.transpose(2, 0, 1)
+        if self.c.tables.dynamic:
+            self.in_contact[:, rows] = out.contact[:n].transpose(2, 0, 1) != 0.0
+            self.compression[:, rows] = out.compression[:n].transpose(2, 0, 1)
+        self.vehicle_displacements[:, rows] = out.vehicle[:n].transpose(2, 0, 1)
+        self.vehicle_velocities[:, rows] = out.vehicle_rate[:n].transpose(2, 0, 1)
+
+
+class MomentEnvelope:
+    """Reducer keeping, per profile and node, the largest and smallest total moment (N·m) over the
+    crossing (the bridge at rest counts as 0), and optionally the smallest nodal displacement (m)
+    and the smallest tyre force (N). After :func:`march`: ``moment_max``, ``moment_min``,
+    ``deflection_min`` (n_p, n_nodes) and ``contact_min`` (n_p, n_axles)."""
+
+    histories = False
+
+    def __init__(self, deflections: bool = False, contact: bool = False) -> None:
+        self.deflections = deflections
+        self.contact = contact
+
+    def start(self, c: Crossing, state, t0: int) -> None:
+        n_p, n_nodes = state.contact.shape[1], c.basis.model.n_nodes
+        self.c = c
+        self._high = np.zeros((n_nodes, n_p))
+        self._low = np.zeros((n_nodes, n_p))
+        self._deflection_low = np.zeros((n_nodes, n_p))
+        self._contact_low = start_forces(c, state).copy()
+        b = c.basis
+        if not b.complete:
+            self.residual = (Residual(c, b.residual_moments, state, t0), Residual(c, b.residual_deflections, state, t0))
+
+    def add(self, row: int, n: int, out) -> None:
+        b = self.c.basis
+        flat = out.eta[:, :n].reshape(b.n_modes, -1)
+        forces = out.forces[:n]
+        moments = (b.moment_modes @ flat).reshape(b.model.n_nodes, n, -1)
+        theta, start = out.theta_forces[:n], out.start_loads[:n]
+        if not b.complete:
+            self.residual[0].add(out.moment_lines[:n], theta, start, moments)
+        _extremes(moments, self._high, self._low)
+        if self.deflections:
+            deflection = (b.deflection_modes @ flat).reshape(b.model.n_nodes, n, -1)
+            if not b.complete:
+                self.residual[1].add(out.deflection_lines[:n], theta, start, deflection)
+            _extremes(deflection, np.zeros_like(self._deflection_low), self._deflection_low)
+        if self.contact:
+            np.minimum(self._contact_low, forces.min(axis=0), out=self._contact_low)
+
+    @property
+    def moment_max(self) -> np.ndarray:
+        return self._high.T
+
+    @property
+    def moment_min(self) -> np.ndarray:
+        return self._low.T
+
+    @property
+    def deflection_min(self) -> np.ndarray:
+        return self._deflection_low.T
+
+    @property
+    def contact_min(self) -> np.ndarray:
+        return self._contact_low.T
+
+
+@njit(cache=True, nogil=True)
+def _extremes(values, high, low):
+    """``high``/``low`` (n_nodes, n_p) ← the max/min over the block's steps of ``values`` (n_nodes, n, n_p)."""
+    n_nodes, n, n_p = values.shape
+    for node in range(n_nodes):
+        for t in range(n):
+            for p in range(n_p):
+                x = values[node, t, p]
+                high[node, p] = max(high[node, p], x)
+                low[node, p] = min(low[node, p], x)
