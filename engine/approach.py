@@ -1,8 +1,9 @@
 """The vehicle's state at the bridge entrance, as one linear map of the road heights.
 
 On the approach the bridge is at rest and the vehicle alone is the linear
-time-invariant recurrence ``s_{t+1} = T s_t + B f_θ,t`` (:meth:`VehicleSystem.approach_matrices`),
-driven by the θ-point tyre forces ``f_θ,t = w0·f_t + w1·f_{t+1}`` with
+time-invariant recurrence ``s_{t+1} = T s_t + B f_θ,t`` (:meth:`engine.coupling.VehicleTables.approach_matrices`:
+the kernel's step on a rigid road, bilateral tyres), driven by the θ-point road forces
+``f_θ,t = w0·f_t + w1·f_{t+1}`` with
 ``f = K_t·r + C_t·v·dr/dx`` at the axles. Starting at rest, the state at the first
 coupled step ``F`` is
 
@@ -19,10 +20,8 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sparse
 
-from .integrators import Integrator
-from .marching import vehicle_system
+from .coupling import VehicleTables
 from .road import RoadProfile
-from .vehicle import Vehicle
 
 
 def impulse_responses(T: np.ndarray, B: np.ndarray, n: int) -> np.ndarray:
@@ -39,41 +38,39 @@ def impulse_responses(T: np.ndarray, B: np.ndarray, n: int) -> np.ndarray:
     return out[:, :n * k].reshape(d, n, k).transpose(1, 0, 2)
 
 
-def entry_state(vehicle: Vehicle, integrator: Integrator, speed: float, road: RoadProfile,
-                X: np.ndarray) -> np.ndarray:
+def entry_state(tables: VehicleTables, speed: float, road: RoadProfile, X: np.ndarray) -> np.ndarray:
     """Vehicle state (displacements, velocities, accelerations stacked) at the first coupled step.
 
     Parameters
     ----------
-    vehicle, integrator : the vehicle and the time-stepping scheme.
+    tables : the vehicle's scheme tables (:func:`engine.coupling.vehicle_tables`).
     speed : vehicle speed (m/s).
     road : profiles (m, upward positive); the result has one column per profile.
     X : (F + 1, n_axles) axle positions (m) of steps ``0 .. F``, ``F`` the first coupled step
-        (:func:`engine.marching.first_coupled_step`); the vehicle starts at rest at step 0.
+        (:func:`engine.march.first_coupled_step`); the vehicle starts at rest at step 0.
 
     Returns
     -------
     (3·n_v, n_p) array: ``y`` (m, rad), ``ẏ`` (m/s, rad/s), ``ÿ`` (m/s², rad/s²), upward positive.
     """
-    vs = vehicle_system(vehicle, integrator)
-    nv, k, n_p = vs.nv, vs.k, road.n_profiles
+    nv, n_p = tables.n_v, road.n_profiles
     first = len(X) - 1
-    if nv == 0 or first <= 0:
+    if not tables.dynamic or first <= 0:
         return np.zeros((3 * nv, n_p))
-    T, B = vs.approach_matrices(integrator)
-    w0, w1 = integrator.load_weights
+    T, B = tables.approach_matrices()
+    w0, w1 = tables.integrator.load_weights
+    k = len(tables.P)
     gamma = impulse_responses(T, B, first)[::-1]                      # Γ_{F-1-t}, t = 0 .. F-1
     coef = np.zeros((first + 1, 3 * nv, k))                             # weight of f_s, s = 0 .. F
     coef[:-1] += w0 * gamma
     coef[1:] += w1 * gamma
-    idx, t = road.interpolation(X[:, vs.dyn])                           # (F+1)·k entries, axle fastest
-    kt, ct = vehicle.tyre_stiffness[vs.dyn], vehicle.tyre_damping[vs.dyn]
+    idx, t = road.interpolation(X)                                      # (F+1)·k entries, axle fastest
     lo, hi = int(idx.min()), int(idx.max()) + 2
     columns = np.concatenate([idx, idx + 1]) - lo
     rows = np.tile(np.arange(len(idx)), 2)
     C = coef.transpose(1, 0, 2).reshape(3 * nv, -1)                     # (3nv, (F+1)·k)
     state = np.zeros((3 * nv, n_p))
-    for values, scale in ((road.heights, kt), (road.slopes, ct * speed)):
+    for values, scale in ((road.heights, tables.kt), (road.slopes, tables.ct * speed)):
         s = np.tile(scale, first + 1)
         interp = sparse.csr_matrix((np.concatenate([s * (1.0 - t), s * t]), (rows, columns)),
                                    shape=(len(idx), hi - lo))

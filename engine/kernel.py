@@ -52,7 +52,7 @@ from __future__ import annotations
 from collections import namedtuple
 
 import numpy as np
-from numba import njit
+from numba import njit, uint64
 
 MAX_CONTACT_ITERATIONS = 12
 FAST_MATH = {"contract"}   # fused multiply-adds only: no reordering, NaN and inf keep their meaning
@@ -87,10 +87,10 @@ position ``start_loads`` (N, ``P + q⁰`` in contact), ``contact``, ``compressio
 (N·m/N) and deflections (m/N) at the step's end (B, n_axles, n_nodes); ``unsettled`` (n_p,) a count.
 Without histories only ``eta``, ``forces``, the influence lines and ``unsettled`` are written."""
 
-Geometry = namedtuple("Geometry", "element shape psi psi0 G R A A_inv B1 B1_inv correction")
+Geometry = namedtuple("Geometry", "element shape psi psi0 G R A A_inv B1 B1_inv correction load_shape vehicle_static")
 """What a step shares between all profiles (:func:`step_geometry`)."""
 
-Work = namedtuple("Work", "xs zb proj_x proj_z b F xf zv F1 delta r1 q1 w_deck lifted column")
+Work = namedtuple("Work", "xs zb proj_x proj_z b F xf zv F1 delta r1 q1 w_deck lifted column loads")
 """Scratch and end-of-step results of :func:`coupled_step`, profile index last; ``lifted`` (n_p,) 1.0 for a
 profile with a tyre out of contact; ``column`` (n_axles,) for the small systems solved one by one."""
 
@@ -193,11 +193,11 @@ def step_geometry(x_next, scheme, deck, axles, g):
 
     Shapes ψ under the axles at the step's end ``x_next`` (m; ``psi0`` must hold those of the
     step's start), ``G = ψᵀD⁻¹ψ``, the residual flexibility ``R`` between axles,
-    ``A = I + H(G + V) + K_t R``, ``B1 = I + K_t R``, their inverses, and the load-position
-    correction ``w0 (ψ⁰ − ψ)/D`` per axle and mode.
+    ``A = I + H(G + V) + K_t R``, ``B1 = I + K_t R``, their inverses, the load-position correction
+    ``−w0 (ψ⁰ − ψ)ᵀ/D`` and ``−D⁻¹ψᵀ`` (n_modes, n_axles), and ``P + H V P`` per axle.
     """
     P, kt, ct, h, dof, Q, Rv, V = axles
-    element, shape, psi, psi0, G, R, A, A_inv, B1, B1_inv, correction = g
+    element, shape, psi, psi0, G, R, A, A_inv, B1, B1_inv, correction, load_shape, vehicle_static = g
     w0 = scheme.w0
     length, le, inv_D, modal_damping, dof_modes, residual_flexibility, _, _, has_residual = deck
     n_axles = P.shape[0]
@@ -205,7 +205,8 @@ def step_geometry(x_next, scheme, deck, axles, g):
     shapes_under_axles(x_next, deck, element, shape, psi)
     for i in range(n_axles):
         for mode in range(n_modes):
-            correction[i, mode] = w0 * (psi0[i, mode] - psi[i, mode]) * inv_D[mode]
+            correction[mode, i] = -w0 * (psi0[i, mode] - psi[i, mode]) * inv_D[mode]
+            load_shape[mode, i] = -inv_D[mode] * psi[i, mode]
         for j in range(n_axles):
             s = 0.0
             for mode in range(n_modes):
@@ -220,11 +221,45 @@ def step_geometry(x_next, scheme, deck, axles, g):
             R[i, j] = r
     if dof.shape[0] > 0:
         for i in range(n_axles):
+            vehicle_static[i] = P[i]
             for j in range(n_axles):
                 A[i, j] = (1.0 if i == j else 0.0) + h[i] * (G[i, j] + V[i, j]) + kt[i] * R[i, j]
                 B1[i, j] = (1.0 if i == j else 0.0) + kt[i] * R[i, j]
+                vehicle_static[i] += h[i] * V[i, j] * P[j]
         _invert(A, A_inv)
         _invert(B1, B1_inv)
+
+
+SMALL_BATCH = 8   # below this many profiles a small matrix product runs its sum innermost, else its profiles
+
+
+@njit(cache=True, nogil=True, fastmath=FAST_MATH)
+def product(A, X, Y, p0, p1, accumulate):
+    """``Y[:, p] (+)= A @ X[:, p]`` for profiles ``p0 .. p1-1`` (``A`` (n, k), ``X`` (k, n_p), ``Y`` (n, n_p)).
+
+    The same sums either way; for batches the profile loop is innermost (it vectorises), for one or
+    a few profiles the sum is (no loop set-up per matrix entry).
+    """
+    n, k = A.shape
+    p0, p1 = uint64(p0), uint64(p1)     # unsigned profile indices: no negative-index check, the loops vectorise
+    if p1 - p0 < SMALL_BATCH:
+        for p in range(p0, p1):
+            for i in range(n):
+                s = Y[i, p] if accumulate else 0.0
+                for j in range(k):
+                    s += A[i, j] * X[j, p]
+                Y[i, p] = s
+    else:
+        if not accumulate:
+            for i in range(n):
+                for p in range(p0, p1):
+                    Y[i, p] = 0.0
+        for i in range(n):
+            for j in range(k):
+                a = A[i, j]
+                if a != 0.0:
+                    for p in range(p0, p1):
+                        Y[i, p] += a * X[j, p]
 
 
 @njit(cache=True, nogil=True, fastmath=FAST_MATH)
@@ -234,24 +269,25 @@ def coupled_step(p0, p1, t, coupled, scheme, deck, axles, path, heights, slopes,
 
     Reads the states at t (``state``) and the step's geometry ``g`` (:func:`step_geometry`); writes the
     states at t+1 into ``new_bridge`` (3, n_modes, n_p) and ``new_vehicle`` (3, n_v, n_p) and, into ``w``,
-    the end-of-step tyre forces ``F1`` (N; for a tyre out of contact the force it would have),
-    compressions ``delta`` (m), road heights ``r1`` (m) and forces ``q1`` (N) and deck displacements
-    under the tyres ``w_deck`` (m), all (n_axles, n_p). ``coupled`` False: the bridge is at rest and
-    no axle is on it (the approach). Every inner loop runs over profiles.
+    the θ-point tyre forces ``F`` and the end-of-step tyre forces ``F1`` (N; for a tyre out of contact
+    the force it would have), compressions ``delta`` (m), road heights ``r1`` (m) and forces ``q1``
+    (N) and deck displacements under the tyres ``w_deck`` (m), all (n_axles, n_p). ``coupled`` False:
+    the bridge is at rest and no axle is on it (the approach).
     """
     # tuples are unpacked once: reading an array out of a tuple inside a loop costs a reference count
     A_M, A_C, m, c, w0, w1, L0, L1 = scheme
     P, kt, ct, h, dof, Q, Rv, V = axles
     length, le, inv_D, modal_damping, dof_modes, residual_flexibility, _, _, has_residual = deck
     X, road_index, road_weight, speed, first_coupled = path
-    element, shape, psi, psi0, G, R, A, A_inv, B1, B1_inv, correction = g
-    xs, zb, proj_x, proj_z, b, F, xf, zv, F1, delta, r1, q1, w_deck, lifted, column = w
+    element, shape, psi, psi0, G, R, A, A_inv, B1, B1_inv, correction, load_shape, vehicle_static = g
+    xs, zb, proj_x, proj_z, b, F, xf, zv, F1, delta, r1, q1, w_deck, lifted, column, loads = w
     bridge, vehicle, on, q0 = state
     n_axles = P.shape[0]
     n_modes = psi.shape[1]
     nv = Q.shape[0]
     dynamic = dof.shape[0] > 0          # False for a moving force: F = P, no vehicle DOF
     m0, m1, m2, c0, c1, c2 = m[0], m[1], m[2], c[0], c[1], c[2]
+    p0, p1 = uint64(p0), uint64(p1)     # unsigned profile indices: no negative-index check, the loops vectorise
 
     any_lifted = False                  # profiles with a tyre out of contact get their small systems one by one
     for p in range(p0, p1):
@@ -262,7 +298,7 @@ def coupled_step(p0, p1, t, coupled, scheme, deck, axles, path, heights, slopes,
                 lifted[p] = 1.0
                 any_lifted = True
 
-    # road heights and forces under the tyres at t+1
+    # road heights and forces under the tyres at t+1; the loads kept at the start position, on (P + q⁰)
     if dynamic:
         for i in range(n_axles):
             j = road_index[t + 1, i]
@@ -272,12 +308,12 @@ def coupled_step(p0, p1, t, coupled, scheme, deck, axles, path, heights, slopes,
                 r = heights[j, p] + (heights[j + 1, p] - heights[j, p]) * wgt
                 r1[i, p] = r
                 q1[i, p] = k_t * r + c_v * (slopes[j, p] + (slopes[j + 1, p] - slopes[j, p]) * wgt)
+    for i in range(n_axles):
+        static = P[i]
+        for p in range(p0, p1):
+            loads[i, p] = on[i, p] * (static + q0[i, p])
 
     # 1. the deck's free θ-displacement x_s and its projections under the tyres, ψᵀx_s and ψᵀ(c·s_b)
-    for i in range(n_axles):
-        for p in range(p0, p1):
-            proj_x[i, p] = 0.0
-            proj_z[i, p] = 0.0
     if coupled:
         for mode in range(n_modes):
             d_inv, damping = inv_D[mode], modal_damping[mode]
@@ -286,48 +322,30 @@ def coupled_step(p0, p1, t, coupled, scheme, deck, axles, path, heights, slopes,
                 z = c0 * u + c1 * v + c2 * a
                 zb[mode, p] = z
                 xs[mode, p] = d_inv * (m0 * u + m1 * v + m2 * a + damping * z)
-            for i in range(n_axles):
-                corr = correction[i, mode]
-                if corr != 0.0:
-                    static = P[i]
-                    for p in range(p0, p1):
-                        xs[mode, p] -= corr * on[i, p] * (static + q0[i, p])
-            for i in range(n_axles):
-                s = psi[i, mode]
-                if s != 0.0:
-                    for p in range(p0, p1):
-                        proj_x[i, p] += s * xs[mode, p]
-                        proj_z[i, p] += s * zb[mode, p]
+        product(correction, loads, xs, p0, p1, True)       # correction = −w0 (ψ⁰ − ψ)ᵀ / D
+        product(psi, xs, proj_x, p0, p1, False)
+        product(psi, zb, proj_z, p0, p1, False)
+    else:
+        for i in range(n_axles):
+            for p in range(p0, p1):
+                proj_x[i, p] = 0.0
+                proj_z[i, p] = 0.0
 
     if dynamic:
         # 2. the vehicle's free θ-displacement x_f = Q s_v, and c·s_v
+        product(Q, vehicle.reshape(3 * nv, vehicle.shape[2]), xf, p0, p1, False)
         for d in range(nv):
             for p in range(p0, p1):
-                xf[d, p] = 0.0
                 zv[d, p] = c0 * vehicle[0, d, p] + c1 * vehicle[1, d, p] + c2 * vehicle[2, d, p]
-            for k in range(3):
-                for col in range(nv):
-                    coef = Q[d, k * nv + col]
-                    for p in range(p0, p1):
-                        xf[d, p] += coef * vehicle[k, col, p]
 
         # 3. the θ-point tyre forces: A F = b
         for i in range(n_axles):
             d = dof[i]
-            static = P[i]                    # P + h V P: the static loads through the vehicle's compliance
-            for j in range(n_axles):
-                static += h[i] * V[i, j] * P[j]
-            h_i, c_i = h[i], ct[i]
+            static, h_i, c_i = vehicle_static[i], h[i], ct[i]     # P + h V P
             for p in range(p0, p1):
                 b[i, p] = (static + w0 * q0[i, p] + w1 * q1[i, p] + h_i * (proj_x[i, p] - xf[d, p])
                            - c_i * (proj_z[i, p] - zv[d, p]))
-        for i in range(n_axles):
-            for p in range(p0, p1):
-                F[i, p] = 0.0
-            for j in range(n_axles):
-                coef = A_inv[i, j]
-                for p in range(p0, p1):
-                    F[i, p] += coef * b[j, p]
+        product(A_inv, b, F, p0, p1, False)
         if any_lifted:
             for p in range(p0, p1):
                 if lifted[p] != 0.0:
@@ -341,26 +359,20 @@ def coupled_step(p0, p1, t, coupled, scheme, deck, axles, path, heights, slopes,
 
     # 4. θ-point displacements and the new states s ← L0 x + L1 s
     if coupled:
+        product(load_shape, F, xs, p0, p1, True)            # x_b = x_s − D⁻¹ Σ_i ψ_i F_i (load_shape = −D⁻¹ψᵀ)
         for mode in range(n_modes):
             for p in range(p0, p1):
-                zb[mode, p] = xs[mode, p]            # zb now holds x_b = x_s − D⁻¹ Σ_i ψ_i F_i
-            for i in range(n_axles):
-                coef = inv_D[mode] * psi[i, mode]
-                if coef != 0.0:
-                    for p in range(p0, p1):
-                        zb[mode, p] -= coef * F[i, p]
-            for p in range(p0, p1):
-                x, u, v, a = zb[mode, p], bridge[0, mode, p], bridge[1, mode, p], bridge[2, mode, p]
+                x, u, v, a = xs[mode, p], bridge[0, mode, p], bridge[1, mode, p], bridge[2, mode, p]
                 new_bridge[0, mode, p] = L0[0] * x + L1[0, 0] * u + L1[0, 1] * v + L1[0, 2] * a
                 new_bridge[1, mode, p] = L0[1] * x + L1[1, 0] * u + L1[1, 1] * v + L1[1, 2] * a
                 new_bridge[2, mode, p] = L0[2] * x + L1[2, 0] * u + L1[2, 1] * v + L1[2, 2] * a
+    if dynamic:
+        for i in range(n_axles):                             # F − P, for x_v = x_f + R_v (F − P)
+            static = P[i]
+            for p in range(p0, p1):
+                b[i, p] = F[i, p] - static
+        product(Rv, b, xf, p0, p1, True)
     for d in range(nv):
-        for i in range(n_axles):                     # xf now holds x_v = x_f + R_v (F − P)
-            coef = Rv[d, i]
-            if coef != 0.0:
-                static = P[i]
-                for p in range(p0, p1):
-                    xf[d, p] += coef * (F[i, p] - static)
         for p in range(p0, p1):
             x, y, yd, ydd = xf[d, p], vehicle[0, d, p], vehicle[1, d, p], vehicle[2, d, p]
             new_vehicle[0, d, p] = L0[0] * x + L1[0, 0] * y + L1[0, 1] * yd + L1[0, 2] * ydd
@@ -373,47 +385,38 @@ def coupled_step(p0, p1, t, coupled, scheme, deck, axles, path, heights, slopes,
             for p in range(p0, p1):
                 F1[i, p] = P[i]
         return
-    rate = proj_z                                    # reused: the deck's velocity under the tyres, ψᵀη̇
+    rate = proj_z                                            # reused: the deck's velocity under the tyres, ψᵀη̇
+    if coupled:
+        product(psi, new_bridge[0], w_deck, p0, p1, False)
+        product(psi, new_bridge[1], rate, p0, p1, False)
+    else:
+        for i in range(n_axles):
+            for p in range(p0, p1):
+                w_deck[i, p] = 0.0
+                rate[i, p] = 0.0
     for i in range(n_axles):
-        for p in range(p0, p1):
-            w_deck[i, p] = 0.0
-            rate[i, p] = 0.0
-        if coupled:
-            for mode in range(n_modes):
-                s = psi[i, mode]
-                if s != 0.0:
-                    for p in range(p0, p1):
-                        w_deck[i, p] += s * new_bridge[0, mode, p]
-                        rate[i, p] += s * new_bridge[1, mode, p]
         d = dof[i]
         static, k_t, c_t = P[i], kt[i], ct[i]
         for p in range(p0, p1):
             F1[i, p] = (static + q1[i, p] + k_t * (w_deck[i, p] - new_vehicle[0, d, p])
                         + c_t * (rate[i, p] - new_vehicle[1, d, p]))
-    if has_residual and coupled:                     # the deck under a tyre also moves by −R F': B1 F' = F'_free
-        free = proj_x                                # reused: the forces without the residual coupling
+    if has_residual and coupled:                             # the deck under a tyre also moves by −R F': B1 F' = F'_free
+        free = proj_x                                        # reused: the forces without the residual coupling
         for i in range(n_axles):
             for p in range(p0, p1):
                 free[i, p] = F1[i, p]
-                F1[i, p] = 0.0
-        for i in range(n_axles):
-            for j in range(n_axles):
-                coef = B1_inv[i, j]
-                for p in range(p0, p1):
-                    F1[i, p] += coef * free[j, p]
+        product(B1_inv, free, F1, p0, p1, False)
         if any_lifted:
             for p in range(p0, p1):
                 if lifted[p] != 0.0:
                     _solve_in_contact(B1, free[:, p].copy(), on[:, p].copy(), column)
                     for i in range(n_axles):
                         F1[i, p] = column[i]
-        for i in range(n_axles):                     # w −= R F' (the tyres in contact)
-            for j in range(n_axles):
-                coef = R[i, j]
-                if coef != 0.0:
-                    for p in range(p0, p1):
-                        w_deck[i, p] -= coef * F1[j, p] * on[j, p]
-        if any_lifted:                               # a tyre out of contact would feel the others' residual
+        for i in range(n_axles):                             # w −= R (on F'): the tyres in contact
+            for p in range(p0, p1):
+                b[i, p] = -F1[i, p] * on[i, p]
+        product(R, b, w_deck, p0, p1, True)
+        if any_lifted:                                       # a tyre out of contact would feel the others' residual
             for i in range(n_axles):
                 k_t = kt[i]
                 for p in range(p0, p1):
@@ -439,20 +442,32 @@ def _residual_here(R, F1, on, i, p):
 def _settle_contact(p, t, coupled, scheme, deck, axles, path, heights, slopes, state, new_bridge, new_vehicle,
                     g, w):
     """Repeat profile ``p``'s step until its contact set is the one its end-of-step forces and gaps give
-    (a tyre is in contact when both its force and its compression are ≥ 0). Returns True if it settled."""
+    (a tyre is in contact when both its force and its compression are ≥ 0). Returns True if it settled.
+
+    A set that does not settle (it cycles) is resolved by taking out every tyre that was out of
+    contact in any of the tries — a tyre never pulls — and solving the step once more.
+    """
     on = state.contact
     F1, delta = w.F1, w.delta
+    n_axles = on.shape[0]
+    ever_off = np.zeros(n_axles)
     for _ in range(MAX_CONTACT_ITERATIONS):
         changed = False
-        for i in range(on.shape[0]):
+        for i in range(n_axles):
             now = 1.0 if (delta[i, p] >= 0.0 and F1[i, p] >= 0.0) else 0.0
             if now != on[i, p]:
                 on[i, p] = now
                 changed = True
+            if on[i, p] == 0.0:
+                ever_off[i] = 1.0
         if not changed:
             return True
         coupled_step(p, p + 1, t, coupled, scheme, deck, axles, path, heights, slopes, state, new_bridge,
                      new_vehicle, g, w)
+    for i in range(n_axles):
+        if ever_off[i] != 0.0:
+            on[i, p] = 0.0
+    coupled_step(p, p + 1, t, coupled, scheme, deck, axles, path, heights, slopes, state, new_bridge, new_vehicle, g, w)
     return False
 
 
@@ -475,9 +490,13 @@ def advance(t0, t1, scheme, deck, axles, path, heights, slopes, state, spare_bri
     residual_moments, residual_deflections, has_residual = deck.residual_moments, deck.residual_deflections, \
         deck.has_residual
     n_axles, n_p = contact.shape
+    n_p = uint64(n_p)
     n_modes = bridge.shape[1]
     n_v = vehicle.shape[1]
     dynamic = axles.dof.shape[0] > 0
+    # the next state is written into the spare buffers, which then become the current ones (no copies);
+    # while the bridge is at rest nothing writes its buffers, so both stay zero
+    current_bridge, current_vehicle, next_bridge, next_vehicle = bridge, vehicle, spare_bridge, spare_vehicle
     for t in range(t0, t1):
         coupled = t >= first_coupled
         if coupled or t == t0:        # before the deck the geometry (nothing on it) is the same every step
@@ -485,30 +504,25 @@ def advance(t0, t1, scheme, deck, axles, path, heights, slopes, state, spare_bri
                 for mode in range(n_modes):
                     psi0[i, mode] = psi[i, mode]
             step_geometry(X[t + 1], scheme, deck, axles, g)
-        coupled_step(0, n_p, t, coupled, scheme, deck, axles, path, heights, slopes, state, spare_bridge,
-                     spare_vehicle, g, w)
+        current = State(current_bridge, current_vehicle, contact, q)
+        coupled_step(0, n_p, t, coupled, scheme, deck, axles, path, heights, slopes, current, next_bridge,
+                     next_vehicle, g, w)
         if unilateral and dynamic:
             for p in range(n_p):
-                if not _settle_contact(p, t, coupled, scheme, deck, axles, path, heights, slopes, state,
-                                       spare_bridge, spare_vehicle, g, w):
+                if not _settle_contact(p, t, coupled, scheme, deck, axles, path, heights, slopes, current,
+                                       next_bridge, next_vehicle, g, w):
                     unsettled[p] += 1
-        # the step's end becomes the current state, and the outputs
+        current_bridge, next_bridge = next_bridge, current_bridge
+        current_vehicle, next_vehicle = next_vehicle, current_vehicle
+        # outputs at the step's end
         row = t - t0
-        for s in range(3):
-            if coupled:
-                for mode in range(n_modes):
-                    for p in range(n_p):
-                        bridge[s, mode, p] = spare_bridge[s, mode, p]
-            for d in range(n_v):
-                for p in range(n_p):
-                    vehicle[s, d, p] = spare_vehicle[s, d, p]
         for mode in range(n_modes):
             for p in range(n_p):
-                eta[mode, row, p] = bridge[0, mode, p]
+                eta[mode, row, p] = current_bridge[0, mode, p]
         for i in range(n_axles):
             static = axles.P[i]
             for p in range(n_p):
-                forces[row, i, p] = F1[i, p] * contact[i, p]
+                forces[row, i, p] = F1[i, p] if contact[i, p] != 0.0 else 0.0
                 theta_forces[row, i, p] = F[i, p]
                 start_loads[row, i, p] = contact[i, p] * (static + q[i, p])
                 if dynamic:
@@ -519,11 +533,11 @@ def advance(t0, t1, scheme, deck, axles, path, heights, slopes, state, spare_bri
         if histories:
             for mode in range(n_modes):
                 for p in range(n_p):
-                    eta_rate[mode, row, p] = bridge[1, mode, p]
+                    eta_rate[mode, row, p] = current_bridge[1, mode, p]
             for d in range(n_v):
                 for p in range(n_p):
-                    out_vehicle[row, d, p] = vehicle[0, d, p]
-                    out_rate[row, d, p] = vehicle[1, d, p]
+                    out_vehicle[row, d, p] = current_vehicle[0, d, p]
+                    out_rate[row, d, p] = current_vehicle[1, d, p]
             for i in range(n_axles):
                 for p in range(n_p):
                     out_contact[row, i, p] = contact[i, p]
@@ -531,6 +545,18 @@ def advance(t0, t1, scheme, deck, axles, path, heights, slopes, state, spare_bri
                         compression[row, i, p] = delta[i, p]
                         road[row, i, p] = r1[i, p]
                         deck_out[row, i, p] = w_deck[i, p]
+    if (t1 - t0) % 2 == 1:            # an odd number of swaps: the state at t1 is in the spare buffers
+        for s in range(3):
+            for mode in range(n_modes):
+                for p in range(n_p):
+                    x = bridge[s, mode, p]
+                    bridge[s, mode, p] = spare_bridge[s, mode, p]
+                    spare_bridge[s, mode, p] = x
+            for d in range(n_v):
+                for p in range(n_p):
+                    x = vehicle[s, d, p]
+                    vehicle[s, d, p] = spare_vehicle[s, d, p]
+                    spare_vehicle[s, d, p] = x
 
 
 def geometry_buffers(n_axles: int, n_modes: int) -> Geometry:
@@ -538,7 +564,7 @@ def geometry_buffers(n_axles: int, n_modes: int) -> Geometry:
     square = lambda: np.zeros((n_axles, n_axles))  # noqa: E731
     return Geometry(np.full(n_axles, -1, dtype=np.int64), np.zeros((n_axles, 4)), np.zeros((n_axles, n_modes)),
                     np.zeros((n_axles, n_modes)), square(), square(), square(), square(), square(), square(),
-                    np.zeros((n_axles, n_modes)))
+                    np.zeros((n_modes, n_axles)), np.zeros((n_modes, n_axles)), np.zeros(n_axles))
 
 
 def step_buffers(n_axles: int, n_modes: int, n_v: int, n_p: int) -> Work:
@@ -546,4 +572,4 @@ def step_buffers(n_axles: int, n_modes: int, n_v: int, n_p: int) -> Work:
     axle = lambda: np.zeros((n_axles, n_p))  # noqa: E731
     return Work(np.zeros((n_modes, n_p)), np.zeros((n_modes, n_p)), axle(), axle(), axle(), axle(),
                 np.zeros((n_v, n_p)), np.zeros((n_v, n_p)), axle(), axle(), axle(), axle(), axle(), np.zeros(n_p),
-                np.zeros(n_axles))
+                np.zeros(n_axles), axle())

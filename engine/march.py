@@ -14,7 +14,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
+from numba import njit, uint64
 
 from . import kernel
 from .coupling import VehicleTables, vehicle_tables
@@ -159,6 +159,11 @@ def march(c: Crossing, reducer, contact: str = "bilateral", entry: np.ndarray | 
         t0 = c.first_coupled
         state.vehicle[:] = np.asarray(entry, dtype=float).reshape(3, n_v, n_p)
     _start(t0, deck, axles, path, heights[0], heights[1], state, g.psi)
+    if unilateral and c.tables.dynamic:     # a tyre that would pull or hangs above the road at the start is off
+        v = c.tables
+        forces = start_forces(c, state)
+        squeeze = v.P[:, None] / v.kt[:, None] + c.road_at(road.heights)[:, t0].T - state.vehicle[0][v.dof]
+        state.contact[:] = ((forces >= 0.0) & (squeeze >= 0.0)).astype(float)
     reducer.start(c, state, t0)
     histories = bool(reducer.histories)
     block = int(np.clip(BLOCK_VALUES // max(1, n_p), 8, 512))
@@ -200,7 +205,8 @@ def _residual_scheme(c: Crossing) -> np.ndarray:
 
 
 def start_forces(c: Crossing, state) -> np.ndarray:
-    """Tyre forces (N) at the march's first step, deck at rest: ``P + q − K_t y − C_t ẏ``, (n_axles, n_p)."""
+    """Tyre forces (N) at the march's first step, deck at rest: ``P + q − K_t y − C_t ẏ`` (the force a tyre
+    would have, whatever its contact flag), (n_axles, n_p)."""
     v = c.tables
     n_p = state.contact.shape[1]
     if not v.dynamic:
@@ -228,20 +234,27 @@ class Residual:
         self.state = np.zeros((3, n_nodes, n_p))
         n_axles = c.X.shape[1]
         element, shape = np.zeros(n_axles, dtype=np.int64), np.zeros((n_axles, 4))
-        kernel.shapes_under_axles(c.X[t0], _kernel_inputs(c)[1], element, shape, np.zeros((n_axles, c.basis.n_modes)))
+        first = max(t0, c.first_coupled)                          # the first step that moves the bridge
+        kernel.shapes_under_axles(c.X[first], _kernel_inputs(c)[1], element, shape, np.zeros((n_axles, c.basis.n_modes)))
         self.lines = np.zeros((n_axles, n_nodes))                 # at the start of the next step
         kernel.residual_lines(table, element, shape, self.lines)
 
-    def add(self, lines: np.ndarray, theta_forces: np.ndarray, start_loads: np.ndarray, total: np.ndarray) -> None:
-        """Step through a block and add the residual to ``total`` (n_nodes, n, n_p): ``lines`` (n, n_axles,
-        n_nodes) at the steps' ends, ``theta_forces`` and ``start_loads`` (n, n_axles, n_p)."""
-        _residual_step(lines, theta_forces, start_loads, self.coef, self.state, self.lines, total)
+    def add(self, lines: np.ndarray, theta_forces: np.ndarray, start_loads: np.ndarray, total: np.ndarray,
+            high: np.ndarray | None = None, low: np.ndarray | None = None) -> None:
+        """Step through a block: ``lines`` (n, n_axles, n_nodes) at the steps' ends, ``theta_forces`` and
+        ``start_loads`` (n, n_axles, n_p). Without ``high``/``low`` the residual is added to ``total``
+        (n_nodes, n, n_p); with them, ``total`` + residual only updates their max/min (n_nodes, n_p)."""
+        reduce = high is not None
+        if not reduce:
+            high = low = np.zeros((0, 0))
+        _residual_step(lines, theta_forces, start_loads, self.coef, self.state, self.lines, total, reduce, high, low)
 
 
 @njit(cache=True, nogil=True, fastmath={"contract"})
-def _residual_step(lines, theta_forces, start_loads, coef, state, lines0, total):
-    """``total[:, t, :] +=`` the residual response after step t (see :class:`Residual`); ``lines0`` holds the
-    lines at the first step's start and is left at the last step's end."""
+def _residual_step(lines, theta_forces, start_loads, coef, state, lines0, total, reduce, high, low):
+    """``total[:, t, :] +=`` the residual response after step t (see :class:`Residual`), or with ``reduce``
+    ``high``/``low`` ← max/min of that sum; ``lines0`` holds the lines at the first step's start and is
+    left at the last step's end."""
     w0, k1, tau = coef[0], coef[2], coef[3]
     c0, c1, c2 = coef[4], coef[5], coef[6]
     l0, l1, l2 = coef[7], coef[8], coef[9]
@@ -250,6 +263,7 @@ def _residual_step(lines, theta_forces, start_loads, coef, state, lines0, total)
     n, n_axles, n_p = theta_forces.shape
     n_nodes = lines.shape[2]
     load = np.empty(n_p)
+    n_p = uint64(n_p)
     for t in range(n):
         for node in range(n_nodes):
             for p in range(n_p):
@@ -266,7 +280,12 @@ def _residual_step(lines, theta_forces, start_loads, coef, state, lines0, total)
                 state[1, node, p] = l1 * x + a10 * u + a11 * v + a12 * a
                 state[2, node, p] = l2 * x + a20 * u + a21 * v + a22 * a
                 state[0, node, p] = u1
-                total[node, t, p] += u1
+                if reduce:
+                    value = total[node, t, p] + u1
+                    high[node, p] = max(high[node, p], value)
+                    low[node, p] = min(low[node, p], value)
+                else:
+                    total[node, t, p] += u1
         for i in range(n_axles):
             for node in range(n_nodes):
                 lines0[i, node] = lines[t, i, node]
@@ -298,7 +317,8 @@ class Histories:
         v = c.tables
         self.vehicle_displacements[:, t0] = state.vehicle[0].T
         self.vehicle_velocities[:, t0] = state.vehicle[1].T
-        self.contact_forces[:, t0] = start_forces(c, state).T
+        self.contact_forces[:, t0] = (start_forces(c, state) * state.contact).T
+        self.in_contact[:, t0] = state.contact.T != 0.0
         if v.dynamic:
             self.compression[:, t0] = v.P / v.kt + self.road_heights[:, t0] - state.vehicle[0][v.dof].T
         b = c.basis
@@ -308,17 +328,18 @@ class Histories:
     def add(self, row: int, n: int, out) -> None:
         b = self.c.basis
         rows = slice(row, row + n)
-        eta = out.eta[:, :n]                                                 # (n_modes, n, n_p)
-        flat = eta.reshape(b.n_modes, -1)
-        moments = (b.moment_modes @ flat).reshape(b.model.n_nodes, n, -1)   # (n_nodes, n, n_p)
-        deflection = (b.deflection_modes @ flat).reshape(b.model.n_nodes, n, -1)
         forces = out.forces[:n]                                              # (n, n_axles, n_p)
-        if not b.complete:
-            theta, start = out.theta_forces[:n], out.start_loads[:n]
-            self.residual[0].add(out.moment_lines[:n], theta, start, moments)
-            self.residual[1].add(out.deflection_lines[:n], theta, start, deflection)
-        self.moments[:, rows] = moments.transpose(2, 1, 0)
-        self.deflection[:, rows] = deflection.transpose(2, 1, 0)
+        k = max(0, min(n, self.c.first_coupled + 1 - row))                  # rows before it: the bridge is at rest
+        if k < n:
+            flat = out.eta[:, k:n].reshape(b.n_modes, -1)                    # (n_modes, (n - k) n_p)
+            moments = (b.moment_modes @ flat).reshape(b.model.n_nodes, n - k, -1)   # (n_nodes, n - k, n_p)
+            deflection = (b.deflection_modes @ flat).reshape(b.model.n_nodes, n - k, -1)
+            if not b.complete:
+                theta, start = out.theta_forces[k:n], out.start_loads[k:n]
+                self.residual[0].add(out.moment_lines[k:n], theta, start, moments)
+                self.residual[1].add(out.deflection_lines[k:n], theta, start, deflection)
+            self.moments[:, row + k:row + n] = moments.transpose(2, 1, 0)
+            self.deflection[:, row + k:row + n] = deflection.transpose(2, 1, 0)
         self.contact_forces[:, rows] = forces.transpose(2, 0, 1)
         if self.c.tables.dynamic:
             self.in_contact[:, rows] = out.contact[:n].transpose(2, 0, 1) != 0.0
@@ -345,27 +366,30 @@ class MomentEnvelope:
         self._high = np.zeros((n_nodes, n_p))
         self._low = np.zeros((n_nodes, n_p))
         self._deflection_low = np.zeros((n_nodes, n_p))
-        self._contact_low = start_forces(c, state).copy()
+        self._contact_low = start_forces(c, state) * state.contact
         b = c.basis
         if not b.complete:
             self.residual = (Residual(c, b.residual_moments, state, t0), Residual(c, b.residual_deflections, state, t0))
 
     def add(self, row: int, n: int, out) -> None:
         b = self.c.basis
-        flat = out.eta[:, :n].reshape(b.n_modes, -1)
-        forces = out.forces[:n]
-        moments = (b.moment_modes @ flat).reshape(b.model.n_nodes, n, -1)
-        theta, start = out.theta_forces[:n], out.start_loads[:n]
-        if not b.complete:
-            self.residual[0].add(out.moment_lines[:n], theta, start, moments)
-        _extremes(moments, self._high, self._low)
-        if self.deflections:
-            deflection = (b.deflection_modes @ flat).reshape(b.model.n_nodes, n, -1)
-            if not b.complete:
-                self.residual[1].add(out.deflection_lines[:n], theta, start, deflection)
-            _extremes(deflection, np.zeros_like(self._deflection_low), self._deflection_low)
         if self.contact:
-            np.minimum(self._contact_low, forces.min(axis=0), out=self._contact_low)
+            np.minimum(self._contact_low, out.forces[:n].min(axis=0), out=self._contact_low)
+        k = max(0, min(n, self.c.first_coupled + 1 - row))                  # rows before it: the bridge is at rest
+        if k == n:
+            return
+        flat = out.eta[:, k:n].reshape(b.n_modes, -1)
+        theta, start = out.theta_forces[k:n], out.start_loads[k:n]
+        quantities = [(b.moment_modes, out.moment_lines, self._high, self._low, 0)]
+        if self.deflections:
+            quantities.append((b.deflection_modes, out.deflection_lines, np.zeros_like(self._deflection_low),
+                               self._deflection_low, 1))
+        for modes, lines, high, low, which in quantities:
+            values = (modes @ flat).reshape(b.model.n_nodes, n - k, -1)
+            if b.complete:
+                _extremes(values, high, low)
+            else:
+                self.residual[which].add(lines[k:n], theta, start, values, high, low)
 
     @property
     def moment_max(self) -> np.ndarray:
@@ -388,6 +412,7 @@ class MomentEnvelope:
 def _extremes(values, high, low):
     """``high``/``low`` (n_nodes, n_p) ← the max/min over the block's steps of ``values`` (n_nodes, n, n_p)."""
     n_nodes, n, n_p = values.shape
+    n_p = uint64(n_p)
     for node in range(n_nodes):
         for t in range(n):
             for p in range(n_p):

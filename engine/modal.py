@@ -164,5 +164,12 @@ class ModalBasis:
 
 
 def modal_basis(model: BridgeModel, modes: str | int = "auto", dt: float = 0.002) -> ModalBasis:
-    """The :class:`ModalBasis` of ``model`` for the setting ``modes`` at time step ``dt`` (s)."""
-    return ModalBasis(model, mode_count(model, modes, dt))
+    """The :class:`ModalBasis` of ``model`` for the setting ``modes`` at time step ``dt`` (s).
+
+    Kept with the model: its tables are formed once per model and cut-off.
+    """
+    n = mode_count(model, modes, dt)
+    bases = model.__dict__.setdefault("_modal_bases", {})
+    if n not in bases:
+        bases[n] = ModalBasis(model, n)
+    return bases[n]

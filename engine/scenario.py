@@ -14,6 +14,8 @@ from .bridge import Bridge, BridgeModel, build_bridge_model
 from .errors import InputError, check_non_negative, check_positive
 from .factors import Factors, StaticEnvelope, amplification_factors, static_envelope
 from .integrators import WILSON_THETA, Integrator, make_integrator
+from .march import check_contact
+from .modal import check_modes
 from .road import RoadProfile, bump_profile, iso8608_profiles, load_profile_csv, ramp_profile, roughness_class
 from .simulate import Envelope, RunResult, path_extent, simulate, simulate_envelope
 from .vehicle import Vehicle
@@ -54,9 +56,17 @@ class RoadSpec:
         return f"{self.kind} {self.height:g} m over {self.length:g} m at x = {self.position:g} m"
 
 
+DEFAULT_MODES = "auto"          # every entry point's default: a sweep equals its runs one by one
+DEFAULT_CONTACT = "bilateral"   # the paper's tyre model
+
+
 @dataclass(frozen=True)
 class Scenario:
-    """One crossing: ``speed`` in m/s, ``approach`` in m, time step ``dt`` in s."""
+    """One crossing: ``speed`` in m/s, ``approach`` in m, time step ``dt`` in s.
+
+    ``modes``: bridge modes integrated (``"all"``, ``"auto"`` or a number; :mod:`engine.modal`);
+    ``contact``: ``"bilateral"`` (the paper's linear tyre) or ``"unilateral"`` (wheels lift off).
+    """
 
     bridge: Bridge
     vehicle: Vehicle
@@ -66,11 +76,15 @@ class Scenario:
     integrator: str = "wilson"
     dt: float = 0.002
     theta: float = WILSON_THETA
+    modes: str | int = DEFAULT_MODES
+    contact: str = DEFAULT_CONTACT
 
     def __post_init__(self) -> None:
         check_positive("speed", self.speed)
         check_non_negative("approach", self.approach)
         self.make_integrator()  # validates dt, theta and the method name
+        object.__setattr__(self, "modes", check_modes(self.modes))
+        check_contact(self.contact)
 
     @property
     def speed_kmh(self) -> float:
@@ -126,11 +140,13 @@ def run_scenario(scenario: Scenario, n_profiles: int = 1, histories: bool = True
     road = build_road(scenario, model, n_profiles, first_index=first_profile)
     integrator = scenario.make_integrator()
     if histories:
-        result = simulate(model, scenario.vehicle, scenario.speed, road, scenario.approach, integrator)
+        result = simulate(model, scenario.vehicle, scenario.speed, road, scenario.approach, integrator,
+                          scenario.modes, scenario.contact)
         envelope = Envelope.from_run(result)
     else:
         result = None
-        envelope = simulate_envelope(model, scenario.vehicle, scenario.speed, road, scenario.approach, integrator)
+        envelope = simulate_envelope(model, scenario.vehicle, scenario.speed, road, scenario.approach, integrator,
+                                     scenario.modes, scenario.contact)
     static = static_envelope(model, scenario.vehicle)
     factors = amplification_factors(model, envelope, static)
     return ScenarioRun(scenario, model, road, static, factors, result, envelope, time.perf_counter() - start)

@@ -1,54 +1,56 @@
-"""Coupled vehicle–bridge time integration (SPEC §4).
+"""Coupled vehicle–bridge time integration (the model: ``docs/model.md``).
 
-The coupled system ``M_g ü + C_g u̇ + K_g u = f`` with ``u = [y_v; q_b]`` is
-advanced by an :class:`~engine.integrators.Integrator` (Wilson-θ by default);
-matrices and loads are taken at the vehicle position of the step's end. Each
-tyre couples its axle DOF to the deck displacement under it through the Hermite
-shape functions ``N_b``; off the deck a tyre acts on the rigid road.
+The coupled system ``M_g ü + C_g u̇ + K_g u = f`` with ``u = [y_v; q_b]`` is advanced by an
+:class:`~engine.integrators.Integrator` (Wilson-θ by default); matrices and loads are taken at
+the vehicle position of the step's end. Each tyre couples its axle DOF to the deck displacement
+under it through the Hermite shape functions ``N_b``; off the deck a tyre acts on the rigid road.
 
 Coupling and loads (vertical upward positive, loads downward):
 
 * axle DOF:    ``K_t·r + C_t·ṙ``          (``r`` road height, ``ṙ = v·dr/dx``)
 * bridge DOFs: ``N_bᵀ·(−P − K_t·r − C_t·ṙ)``
-* tyre terms: ``K_t·(y_u − N_b·q_b)`` and ``C_t·(ẏ_u − N_b·q̇_b)`` (the deck
-  velocity under a tyre is ``N_b·q̇_b``; the convective term ``v·N_b'·q_b`` is
-  not included, as in the paper's Eqs. 5–7).
+* tyre terms: ``K_t·(y_u − N_b·q_b)`` and ``C_t·(ẏ_u − N_b·q̇_b)`` (the deck velocity under a tyre is
+  ``N_b·q̇_b``; the convective term ``v·N_b'·q_b`` is not included, as in the paper's Eqs. 5–7).
 
-Two solvers integrate exactly the same equations:
+Two solvers integrate the same equations:
 
-* :func:`simulate_dense` — assembles the full physical matrices every step and
-  calls a dense solver (reference, slow, one profile at a time).
-* :func:`simulate` — the fast path: the bridge in its mass-normalised modal
-  coordinates (*all* modes, so nothing is truncated), where its Rayleigh-damped
-  matrices are diagonal, and the tyre coupling as a small Schur complement of
-  size ``n_vehicle_dofs + n_axles`` whose inverses are precomputed for every
-  step at once; on the approach the bridge is at rest and only the vehicle is
-  stepped. All road profiles of a batch share every matrix.
+* :func:`simulate` / :func:`simulate_envelope` — the compiled kernel (:mod:`engine.kernel`) in
+  the bridge's modal coordinates, all modes or a cut-off with static correction
+  (:mod:`engine.modal`), many profiles at once, full histories or only the extremes;
+* :func:`simulate_dense` — the reference: the full physical matrices assembled and solved
+  densely every step, one profile at a time, all modes (slow; for tests).
 
-They agree to round-off (see ``tests/test_solver_paths.py``).
+With every mode kept they agree to round-off (``tests/test_solver_paths.py``). Tyre contact is
+``"bilateral"`` (the linear tyre also pulls; a force ≤ 0 is only flagged) or ``"unilateral"``
+(the wheel lifts off; see :mod:`engine.kernel`).
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from .approach import entry_state
 from .bridge import BridgeModel
 from .errors import check_finite_result, check_non_negative, check_positive
 from .integrators import Integrator, wilson
-from .marching import march
+from .march import (CONTACT_MODELS, Crossing, Histories, MomentEnvelope, check_contact, crossing_grid,
+                    make_crossing, march)  # noqa: F401 (re-exported)
+from .modal import modal_basis
 from .road import RoadProfile
 from .vehicle import Vehicle
+
+__all__ = ["RunResult", "Envelope", "simulate", "simulate_envelope", "moment_envelope", "simulate_dense",
+           "path_extent", "crossing_grid", "static_moment_history", "lift_off_intervals", "CONTACT_MODELS"]
 
 
 @dataclass
 class RunResult:
     """Time histories of one crossing, for ``n_profiles`` road profiles at once.
 
-    Arrays have the profile axis first. Units SI; displacements upward positive,
-    moments sagging positive, contact forces positive in compression.
+    Arrays have the profile axis first. Units SI; displacements upward positive, moments sagging
+    positive, contact forces positive in compression.
 
     Attributes
     ----------
@@ -58,12 +60,18 @@ class RunResult:
     x_nodes : (n_nodes,) m.
     deflection : (n_p, n_t, n_nodes) nodal vertical displacement (m).
     moments : (n_p, n_t, n_nodes) nodal bending moment, total (N·m).
-    static_moments : (n_t, n_nodes) nodal bending moment of the static axle loads at
-        the same positions (N·m).
-    contact_forces : (n_p, n_t, n_axles) total tyre force ``P_i`` + dynamic (N).
-    vehicle_displacements : (n_p, n_t, n_vehicle_dofs) vehicle DOFs (m, rad).
-    vehicle_velocities : (n_p, n_t, n_vehicle_dofs) (m/s, rad/s).
+    static_moments : (n_t, n_nodes) nodal bending moment of the static axle loads at the same
+        positions (N·m).
+    contact_forces : (n_p, n_t, n_axles) total tyre force ``P_i`` + dynamic (N); 0 while a wheel is
+        off the surface (unilateral contact).
+    vehicle_displacements, vehicle_velocities : (n_p, n_t, n_vehicle_dofs) vehicle DOFs (m, rad) and
+        rates (m/s, rad/s).
     road_heights : (n_p, n_t, n_axles) road height under each axle (m).
+    in_contact : (n_p, n_t, n_axles) whether each tyre touches the surface (always for bilateral).
+    compression : (n_p, n_t, n_axles) tyre compression ``P/K_t + r + w − y_u`` (m); negative: the
+        wheel is above the surface by that much (0 for a moving force).
+    contact_model : ``"bilateral"`` or ``"unilateral"``; n_modes : bridge modes integrated.
+    unsettled_steps : (n_p,) steps whose contact set did not settle (always 0 for bilateral).
     """
 
     speed: float
@@ -80,6 +88,11 @@ class RunResult:
     vehicle_displacements: np.ndarray
     vehicle_velocities: np.ndarray
     road_heights: np.ndarray
+    in_contact: np.ndarray
+    compression: np.ndarray
+    contact_model: str = "bilateral"
+    n_modes: int = 0
+    unsettled_steps: np.ndarray | None = None
 
     @property
     def n_profiles(self) -> int:
@@ -90,64 +103,20 @@ class RunResult:
         return len(self.time) - 1
 
 
-def crossing_grid(bridge_length: float, vehicle: Vehicle, speed: float, approach: float,
-                  dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """Time (s) and front-axle position (m) of every step of a crossing.
-
-    The front axle starts at ``-approach`` and the run ends at the first step at
-    which the last axle has left the bridge (``x_last >= bridge_length``).
-    """
-    check_positive("speed", speed)
-    check_non_negative("approach", approach)
-    check_positive("dt", dt)
-    distance = approach + bridge_length + vehicle.length
-    n_steps = max(1, math.ceil(distance / (speed * dt) - 1e-9))
-    time = np.arange(n_steps + 1) * dt
-    return time, -approach + speed * time
-
-
 def path_extent(bridge_length: float, vehicle: Vehicle, speed: float, approach: float,
                 dt: float) -> tuple[float, float]:
     """Interval of x (m) that the road profile must cover for this crossing.
 
     From the last axle's start, ``-approach - vehicle.length``, to
-    ``bridge_length + vehicle.length + max(1 m, 2·speed·dt)``, which is past the front
-    axle's last position. For ordinary speeds (``speed·dt <= 0.5`` m) the interval does not
-    depend on the speed, so one set of random profiles serves a whole speed sweep
-    unchanged.
+    ``bridge_length + vehicle.length + max(1 m, 2·speed·dt)``, which is past the front axle's last
+    position. For ordinary speeds (``speed·dt <= 0.5`` m) the interval does not depend on the speed,
+    so one set of random profiles serves a whole speed sweep unchanged.
     """
     check_positive("speed", speed)
     check_positive("dt", dt)
     check_non_negative("approach", approach)
     return (float(-approach - vehicle.length),
             float(bridge_length + vehicle.length + max(1.0, 2.0 * speed * dt)))
-
-
-# ---------------------------------------------------------------------------
-# shared pieces
-# ---------------------------------------------------------------------------
-@dataclass
-class _Inputs:
-    time: np.ndarray
-    front: np.ndarray
-    X: np.ndarray        # (n_t, n_axles)
-    r: np.ndarray        # (n_p, n_t, n_axles)
-    rdot: np.ndarray     # (n_p, n_t, n_axles)
-    g: np.ndarray        # (n_t, n_axles, n_p) bridge load per axle: -P - Kt r - Ct rdot
-    f_axle: np.ndarray   # (n_t, n_axles, n_p) vehicle load per axle: Kt r + Ct rdot
-
-
-def _inputs(model: BridgeModel, vehicle: Vehicle, speed: float, road: RoadProfile, approach: float,
-            dt: float) -> _Inputs:
-    time, front = crossing_grid(model.length, vehicle, speed, approach, dt)
-    X = front[:, None] - vehicle.axle_offsets[None, :]
-    r, slope = road.sample(X)
-    rdot = speed * slope
-    kt, ct = vehicle.tyre_stiffness, vehicle.tyre_damping
-    f_axle = kt * r + ct * rdot                       # (n_p, n_t, n_axles)
-    g = -vehicle.static_loads - f_axle
-    return _Inputs(time, front, X, r, rdot, np.ascontiguousarray(g.transpose(1, 2, 0)),
-                   np.ascontiguousarray(f_axle.transpose(1, 2, 0)))
 
 
 def static_moment_history(model: BridgeModel, vehicle: Vehicle, X: np.ndarray) -> np.ndarray:
@@ -163,110 +132,16 @@ def static_moment_history(model: BridgeModel, vehicle: Vehicle, X: np.ndarray) -
     return out
 
 
-def contact_forces(vehicle: Vehicle, r, rdot, w_axle, wdot_axle, y_v, v_v) -> np.ndarray:
-    """Total tyre forces (N, compression positive), shape of ``r`` (..., n_axles).
-
-    ``P_i + K_t·(w + r − y_u) + C_t·(ẇ + ṙ − ẏ_u)`` with ``w``/``ẇ`` the deck displacement and
-    velocity under the axle (zero off the deck) and ``y_u`` the axle DOF; a moving force is ``P_i``.
-    """
-    P = vehicle.static_loads
-    contact = np.broadcast_to(P, r.shape).copy()
-    dof = vehicle.axle_dof
-    dyn = dof >= 0
-    if np.any(dyn):
-        kt, ct = vehicle.tyre_stiffness[dyn], vehicle.tyre_damping[dyn]
-        contact[..., dyn] += kt * (w_axle[..., dyn] + r[..., dyn] - y_v[..., dof[dyn]]) \
-            + ct * (wdot_axle[..., dyn] + rdot[..., dyn] - v_v[..., dof[dyn]])
-    return contact
+def _checked_crossing(model, vehicle, speed, road, approach, integrator, modes, contact) -> Crossing:
+    check_positive("speed", speed)
+    check_non_negative("approach", approach)
+    check_contact(contact)
+    return make_crossing(modal_basis(model, modes, integrator.dt), vehicle, speed, road, approach, integrator)
 
 
-def _result(model, vehicle, speed, dt, inp, deflection, moments, contact, yv, vv) -> RunResult:
-    result = RunResult(
-        speed=float(speed), dt=float(dt), time=inp.time, front_position=inp.front, axle_positions=inp.X,
-        x_nodes=model.x_nodes, deflection=deflection, moments=moments,
-        static_moments=static_moment_history(model, vehicle, inp.X),
-        contact_forces=contact, static_loads=vehicle.static_loads, vehicle_displacements=yv,
-        vehicle_velocities=vv, road_heights=inp.r,
-    )
-    check_finite_result("run", deflection, moments, contact, yv)
-    return result
-
-
-# ---------------------------------------------------------------------------
-# reference solver
-# ---------------------------------------------------------------------------
-def simulate_dense(model: BridgeModel, vehicle: Vehicle, speed: float, road: RoadProfile,
-                   approach: float = 100.0, integrator: Integrator | None = None) -> RunResult:
-    """Reference solution: assemble the full coupled physical matrices at every step and solve densely.
-
-    Slow (for tests); same equations and scheme as :func:`simulate`.
-    Parameters and result as in :func:`simulate`.
-    """
-    integrator = integrator or wilson()
-    inp = _inputs(model, vehicle, speed, road, approach, integrator.dt)
-    n_t, n_axles = inp.X.shape
-    n_p = road.n_profiles
-    Mv, Cv, Kv = vehicle.matrices
-    nv, nb = vehicle.n_dof, model.n_free
-    n = nv + nb
-    M = np.zeros((n, n))
-    M[:nv, :nv] = Mv
-    M[nv:, nv:] = model.M
-    dof = vehicle.axle_dof
-    kt, ct = vehicle.tyre_stiffness, vehicle.tyre_damping
-    Nb = np.stack([model.load_matrix(inp.X[t]) for t in range(n_t)])     # (n_t, nb, n_axles)
-
-    def matrices(t):
-        K = np.zeros((n, n))
-        C = np.zeros((n, n))
-        K[:nv, :nv] = Kv
-        C[:nv, :nv] = Cv
-        K[nv:, nv:] = model.K
-        C[nv:, nv:] = model.C
-        for i in range(n_axles):
-            if dof[i] < 0:
-                continue
-            N = Nb[t][:, i]
-            for mat, coef in ((K, kt[i]), (C, ct[i])):
-                mat[nv:, nv:] += coef * np.outer(N, N)
-                mat[dof[i], nv:] -= coef * N
-                mat[nv:, dof[i]] -= coef * N
-        return C, K
-
-    def force(t, p):
-        f = np.zeros(n)
-        for i in range(n_axles):
-            if dof[i] >= 0:
-                f[dof[i]] += inp.f_axle[t, i, p]
-            f[nv:] += Nb[t][:, i] * inp.g[t, i, p]
-        return f
-
-    U = np.zeros((n_p, n_t, n))
-    V = np.zeros((n_p, n_t, n))
-    for p in range(n_p):
-        state = (np.zeros(n), np.zeros(n), np.zeros(n))
-        f_prev = force(0, p)
-        for t in range(1, n_t):
-            C, K = matrices(t)
-            f_next = force(t, p)
-            state = integrator.step(M, C, K, f_prev, f_next, state)
-            f_prev = f_next
-            U[p, t], V[p, t] = state[0], state[1]
-    qb, vb = U[:, :, nv:], V[:, :, nv:]
-    deflection = qb @ model.deflection_matrix.T
-    moments = qb @ model.moment_matrix.T
-    w_axle = np.einsum("ptb,tba->pta", qb, Nb)
-    wdot_axle = np.einsum("ptb,tba->pta", vb, Nb)
-    yv, vv = U[:, :, :nv], V[:, :, :nv]
-    contact = contact_forces(vehicle, inp.r, inp.rdot, w_axle, wdot_axle, yv, vv)
-    return _result(model, vehicle, speed, integrator.dt, inp, deflection, moments, contact, yv, vv)
-
-
-# ---------------------------------------------------------------------------
-# fast solver
-# ---------------------------------------------------------------------------
-def simulate(model: BridgeModel, vehicle: Vehicle, speed: float, road: RoadProfile,
-             approach: float = 100.0, integrator: Integrator | None = None) -> RunResult:
+def simulate(model: BridgeModel, vehicle: Vehicle, speed: float, road: RoadProfile, approach: float = 100.0,
+             integrator: Integrator | None = None, modes: str | int = "auto",
+             contact: str = "bilateral") -> RunResult:
     """Simulate one crossing for every profile of ``road`` at once, keeping full time histories.
 
     Parameters
@@ -277,6 +152,8 @@ def simulate(model: BridgeModel, vehicle: Vehicle, speed: float, road: RoadProfi
     road : road profiles (m, upward positive) covering :func:`path_extent`.
     approach : length of road (m) before the bridge; the front axle starts at ``-approach``.
     integrator : time-stepping scheme, Wilson-θ with Δt = 0.002 s by default.
+    modes : bridge modes integrated: ``"all"``, ``"auto"`` (see :func:`engine.modal.mode_count`) or a number.
+    contact : ``"bilateral"`` or ``"unilateral"`` tyres.
 
     Returns
     -------
@@ -284,29 +161,20 @@ def simulate(model: BridgeModel, vehicle: Vehicle, speed: float, road: RoadProfi
         Raises ``FloatingPointError`` if the solution is not finite.
     """
     integrator = integrator or wilson()
-    inp = _inputs(model, vehicle, speed, road, approach, integrator.dt)
-    n_t, n_axles = inp.X.shape
-    n_p, nv = road.n_profiles, vehicle.n_dof
-    to_w = model.deflection_matrix @ model.modes
-    to_m = model.moment_matrix @ model.modes
-    deflection = np.zeros((n_p, n_t, model.n_nodes))
-    moments = np.zeros((n_p, n_t, model.n_nodes))
-    w_axle = np.zeros((n_p, n_t, n_axles))
-    wdot_axle = np.zeros((n_p, n_t, n_axles))
-    yv = np.zeros((n_p, n_t, nv))
-    vv = np.zeros((n_p, n_t, nv))
-    for blk in march(model, vehicle, inp.X, inp.g, inp.f_axle, integrator):
-        span = slice(blk.start, blk.start + blk.n)
-        yv[:, span] = blk.y_v.transpose(2, 0, 1)
-        vv[:, span] = blk.v_v.transpose(2, 0, 1)
-        if blk.eta is not None:   # one product per block: rows (step, profile), columns modes
-            eta = blk.eta.transpose(0, 2, 1).reshape(-1, model.n_free)
-            deflection[:, span] = (eta @ to_w.T).reshape(blk.n, n_p, -1).transpose(1, 0, 2)
-            moments[:, span] = (eta @ to_m.T).reshape(blk.n, n_p, -1).transpose(1, 0, 2)
-            w_axle[:, span] = np.einsum("tam,tmp->pta", blk.psi, blk.eta)
-            wdot_axle[:, span] = np.einsum("tam,tmp->pta", blk.psi, blk.eta_dot)
-    contact = contact_forces(vehicle, inp.r, inp.rdot, w_axle, wdot_axle, yv, vv)
-    return _result(model, vehicle, speed, integrator.dt, inp, deflection, moments, contact, yv, vv)
+    c = _checked_crossing(model, vehicle, speed, road, approach, integrator, modes, contact)
+    h = Histories()
+    unsettled = march(c, h, contact)
+    result = RunResult(
+        speed=float(speed), dt=float(integrator.dt), time=c.time, front_position=c.front, axle_positions=c.X,
+        x_nodes=model.x_nodes, deflection=h.deflection, moments=h.moments,
+        static_moments=static_moment_history(model, vehicle, c.X), contact_forces=h.contact_forces,
+        static_loads=vehicle.static_loads, vehicle_displacements=h.vehicle_displacements,
+        vehicle_velocities=h.vehicle_velocities, road_heights=h.road_heights, in_contact=h.in_contact,
+        compression=h.compression, contact_model=contact, n_modes=c.basis.n_modes, unsettled_steps=unsettled,
+    )
+    check_finite_result("run", result.deflection, result.moments, result.contact_forces,
+                        result.vehicle_displacements)
+    return result
 
 
 @dataclass
@@ -333,40 +201,186 @@ class Envelope:
 
 
 def simulate_envelope(model: BridgeModel, vehicle: Vehicle, speed: float, road: RoadProfile,
-                      approach: float = 100.0, integrator: Integrator | None = None) -> Envelope:
+                      approach: float = 100.0, integrator: Integrator | None = None, modes: str | int = "auto",
+                      contact: str = "bilateral", deflections: bool = True,
+                      heights: tuple[np.ndarray, np.ndarray] | None = None) -> Envelope:
     """Like :func:`simulate` but reduce on the fly to an :class:`Envelope` (no histories kept).
 
-    Memory stays bounded whatever the number of profiles and steps; use it for
-    batches and studies.
+    Memory stays bounded whatever the number of profiles and steps; use it for batches.
+    ``deflections`` False leaves ``deflection_min`` zero (faster); ``heights``: the road's heights
+    and slopes as (n_samples, n_p) C arrays, if already made.
     """
     integrator = integrator or wilson()
-    inp = _inputs(model, vehicle, speed, road, approach, integrator.dt)
-    n_p, n_axles = road.n_profiles, inp.X.shape[1]
-    to_w = model.deflection_matrix @ model.modes
-    to_m = model.moment_matrix @ model.modes
-    m_max = np.zeros((model.n_nodes, n_p))
-    m_min = np.zeros((model.n_nodes, n_p))
-    w_min = np.zeros((model.n_nodes, n_p))
-    c_min = np.full((n_axles, n_p), np.inf)
-    for blk in march(model, vehicle, inp.X, inp.g, inp.f_axle, integrator):
-        span = slice(blk.start, blk.start + blk.n)
-        if blk.eta is not None:
-            mom = to_m @ blk.eta                                    # (n, n_nodes, n_p)
-            np.maximum(m_max, mom.max(axis=0), out=m_max)
-            np.minimum(m_min, mom.min(axis=0), out=m_min)
-            np.minimum(w_min, (to_w @ blk.eta).min(axis=0), out=w_min)
-            w_axle = blk.psi @ blk.eta                              # (n, n_axles, n_p)
-            wdot_axle = blk.psi @ blk.eta_dot
-        else:
-            w_axle = wdot_axle = np.zeros((blk.n, n_axles, n_p))
-        r = inp.r[:, span].transpose(1, 2, 0)
-        rdot = inp.rdot[:, span].transpose(1, 2, 0)
-        yv = blk.y_v.transpose(0, 2, 1)
-        vv = blk.v_v.transpose(0, 2, 1)
-        contact = contact_forces(vehicle, r.transpose(0, 2, 1), rdot.transpose(0, 2, 1),
-                                 w_axle.transpose(0, 2, 1), wdot_axle.transpose(0, 2, 1), yv, vv)
-        np.minimum(c_min, contact.min(axis=0).T, out=c_min)
-    envelope = Envelope(m_max.T.copy(), m_min.T.copy(), w_min.T.copy(), c_min.T.copy())
+    c = _checked_crossing(model, vehicle, speed, road, approach, integrator, modes, contact)
+    reducer = MomentEnvelope(deflections=deflections, contact=True)
+    march(c, reducer, contact, heights=heights)
+    envelope = Envelope(reducer.moment_max.copy(), reducer.moment_min.copy(), reducer.deflection_min.copy(),
+                        reducer.contact_min.copy())
     check_finite_result("run", envelope.moment_max, envelope.moment_min, envelope.deflection_min,
                         envelope.contact_min)
     return envelope
+
+
+def moment_envelope(model: BridgeModel, vehicle: Vehicle, speed: float, road: RoadProfile, approach: float,
+                    integrator: Integrator, modes: str | int = "auto",
+                    heights: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Largest and smallest total moment (N·m, sagging positive) at every node, (n_p, n_nodes) each.
+
+    The factors-only path of studies (bilateral contact): the approach is not stepped — the vehicle's
+    state at the bridge entrance is its exact linear map of the road (:func:`engine.approach.entry_state`),
+    the same recurrence summed in closed form — so only the deck is marched. Equal to the extremes
+    of :func:`simulate`'s moments to round-off.
+    """
+    c = _checked_crossing(model, vehicle, speed, road, approach, integrator, modes, "bilateral")
+    entry = entry_state(c.tables, speed, road, c.X[:c.first_coupled + 1])
+    reducer = MomentEnvelope()
+    march(c, reducer, "bilateral", entry=entry, heights=heights)
+    check_finite_result("run", reducer.moment_max, reducer.moment_min)
+    return reducer.moment_max.copy(), reducer.moment_min.copy()
+
+
+# ---------------------------------------------------------------------------
+# reference solver
+# ---------------------------------------------------------------------------
+def simulate_dense(model: BridgeModel, vehicle: Vehicle, speed: float, road: RoadProfile,
+                   approach: float = 100.0, integrator: Integrator | None = None,
+                   contact: str = "bilateral") -> RunResult:
+    """Reference solution: assemble the full coupled physical matrices at every step and solve densely.
+
+    Slow (for tests); same equations, scheme and contact rule as :func:`simulate` with all modes.
+    For unilateral contact a tyre is out of contact for a step when the step, solved with it in
+    contact, ends with its force or its compression negative, and back in when both are ≥ 0; the
+    contact set of the step is iterated until it no longer changes (a set that cycles: every tyre
+    out of contact in any try is taken out, the step solved once more and counted as unsettled).
+    """
+    integrator = integrator or wilson()
+    check_contact(contact)
+    c = make_crossing(modal_basis(model, "all", integrator.dt), vehicle, speed, road, approach, integrator)
+    X, n_t, n_axles = c.X, c.n_t, c.X.shape[1]
+    r = c.road_at(road.heights)                                    # (n_p, n_t, n_axles)
+    rdot = speed * c.road_at(road.slopes)
+    n_p = road.n_profiles
+    Mv, Cv, Kv = vehicle.matrices
+    nv, nb = vehicle.n_dof, model.n_free
+    n = nv + nb
+    M = np.zeros((n, n))
+    M[:nv, :nv] = Mv
+    M[nv:, nv:] = model.M
+    dof = vehicle.axle_dof
+    kt, ct, P = vehicle.tyre_stiffness, vehicle.tyre_damping, vehicle.static_loads
+    Nb = np.stack([model.load_matrix(X[t]) for t in range(n_t)])      # (n_t, nb, n_axles)
+
+    def matrices(t, on):
+        K = np.zeros((n, n))
+        C = np.zeros((n, n))
+        K[:nv, :nv] = Kv
+        C[:nv, :nv] = Cv
+        K[nv:, nv:] = model.K
+        C[nv:, nv:] = model.C
+        for i in range(n_axles):
+            if dof[i] < 0:
+                continue
+            N = Nb[t][:, i]
+            for mat, coef in ((K, kt[i]), (C, ct[i])):
+                if on[i]:
+                    mat[nv:, nv:] += coef * np.outer(N, N)
+                    mat[dof[i], nv:] -= coef * N
+                    mat[nv:, dof[i]] -= coef * N
+                else:                                          # no tyre: the axle hangs on its suspension
+                    mat[dof[i], dof[i]] -= coef
+        return C, K
+
+    def force(t, p, on):
+        f = np.zeros(n)
+        for i in range(n_axles):
+            if dof[i] >= 0:
+                f[dof[i]] += kt[i] * r[p, t, i] + ct[i] * rdot[p, t, i] if on[i] else -P[i]
+                if on[i]:
+                    f[nv:] += Nb[t][:, i] * (-P[i] - kt[i] * r[p, t, i] - ct[i] * rdot[p, t, i])
+            else:
+                f[nv:] -= Nb[t][:, i] * P[i]
+        return f
+
+    def tyre(t, p, state):
+        """End-of-step tyre forces (N) and compressions (m) for the state ``(u, v, a)`` at step t."""
+        u, v = state[0], state[1]
+        w, wd = Nb[t].T @ u[nv:], Nb[t].T @ v[nv:]
+        forces, squeeze = P.astype(float).copy(), np.zeros(n_axles)
+        for i in range(n_axles):
+            if dof[i] >= 0:
+                forces[i] += kt[i] * (w[i] + r[p, t, i] - u[dof[i]]) + ct[i] * (wd[i] + rdot[p, t, i] - v[dof[i]])
+                squeeze[i] = P[i] / kt[i] + r[p, t, i] + w[i] - u[dof[i]]
+        return forces, squeeze
+
+    U = np.zeros((n_p, n_t, n))
+    V = np.zeros((n_p, n_t, n))
+    F = np.zeros((n_p, n_t, n_axles))
+    ON = np.ones((n_p, n_t, n_axles), dtype=bool)
+    S = np.zeros((n_p, n_t, n_axles))
+    unsettled = np.zeros(n_p, dtype=int)
+    unilateral = contact == "unilateral"
+
+    def solve(t, p, on, state):
+        C, K = matrices(t, on)
+        new = integrator.step(M, C, K, force(t - 1, p, on), force(t, p, on), state)
+        return (new, *tyre(t, p, new))
+
+    for p in range(n_p):
+        state = (np.zeros(n), np.zeros(n), np.zeros(n))
+        forces, squeeze = tyre(0, p, state)
+        on = (forces >= 0.0) & (squeeze >= 0.0) | (dof < 0) if unilateral else np.ones(n_axles, dtype=bool)
+        F[p, 0], S[p, 0], ON[p, 0] = np.where(on, forces, 0.0), squeeze, on
+        for t in range(1, n_t):
+            new, forces, squeeze = solve(t, p, on, state)
+            ever_off = ~on
+            for _ in range(12 if unilateral else 0):
+                now = (forces >= 0.0) & (squeeze >= 0.0) | (dof < 0)
+                ever_off |= ~now
+                if np.array_equal(now, on):
+                    break
+                on = now
+                new, forces, squeeze = solve(t, p, on, state)
+            else:
+                if unilateral:
+                    unsettled[p] += 1
+                    on = on & ~ever_off
+                    new, forces, squeeze = solve(t, p, on, state)
+            state = new
+            U[p, t], V[p, t] = state[0], state[1]
+            F[p, t] = np.where(on, forces, 0.0)
+            ON[p, t], S[p, t] = on, squeeze
+    qb = U[:, :, nv:]
+    result = RunResult(
+        speed=float(speed), dt=float(integrator.dt), time=c.time, front_position=c.front, axle_positions=X,
+        x_nodes=model.x_nodes, deflection=qb @ model.deflection_matrix.T, moments=qb @ model.moment_matrix.T,
+        static_moments=static_moment_history(model, vehicle, X), contact_forces=F, static_loads=vehicle.static_loads,
+        vehicle_displacements=U[:, :, :nv], vehicle_velocities=V[:, :, :nv], road_heights=r, in_contact=ON,
+        compression=S, contact_model=contact, n_modes=model.n_free, unsettled_steps=unsettled,
+    )
+    check_finite_result("run", result.deflection, result.moments, result.contact_forces)
+    return result
+
+
+def lift_off_intervals(result: RunResult, profile: int = 0) -> list[list[dict]]:
+    """Every interval in which a wheel was off the surface, per axle, for one profile.
+
+    Returns one list per axle of ``{"t_start", "t_end", "x_start", "x_end", "duration", "max_gap"}``:
+    times (s) of the first step off the surface and of the first step back on it (the last time
+    of the run if it never lands), the axle's x (m from the bridge's left end) at those steps, the
+    duration (s) and the largest wheel–surface gap (m, ``max(0, −compression)``). Empty lists for
+    bilateral contact, where the tyre never leaves the surface.
+    """
+    out = []
+    for i in range(result.axle_positions.shape[1]):
+        off = ~result.in_contact[profile, :, i]
+        intervals = []
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], off.astype(np.int8), [0]])))
+        for start, stop in zip(edges[::2], edges[1::2]):
+            end = min(stop, len(result.time) - 1)
+            gap = float(np.max(np.maximum(0.0, -result.compression[profile, start:stop, i])))
+            intervals.append({"t_start": float(result.time[start]), "t_end": float(result.time[end]),
+                              "x_start": float(result.axle_positions[start, i]),
+                              "x_end": float(result.axle_positions[end, i]),
+                              "duration": float(result.time[end] - result.time[start]), "max_gap": gap})
+        out.append(intervals)
+    return out

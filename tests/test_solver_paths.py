@@ -1,6 +1,6 @@
-"""The same equations give the same numbers however they are solved (SPEC §4):
-fast modal/Schur path vs the dense physical-coordinate reference, batched vs one profile
-at a time, and the on-the-fly envelope vs the envelope of the full histories."""
+"""The same equations give the same numbers however they are solved: the compiled modal kernel
+with every mode kept vs the dense physical-coordinate reference (bilateral and unilateral tyres),
+batched vs one profile at a time, and the on-the-fly envelope vs the envelope of the histories."""
 
 from __future__ import annotations
 
@@ -59,7 +59,7 @@ def test_fast_equals_dense_two_spans(two_span, name, method):
     veh = load_vehicle(name)
     integ = INTEGRATORS[method]()
     road = _road(two_span, veh, SPEED, 5.0, integ.dt)
-    fast = simulate(two_span, veh, SPEED, road, approach=5.0, integrator=integ)
+    fast = simulate(two_span, veh, SPEED, road, approach=5.0, integrator=integ, modes="all")
     ref = simulate_dense(two_span, veh, SPEED, road, approach=5.0, integrator=integ)
     assert 100 < fast.n_steps < 400
     _assert_same(fast, ref, veh, 1e-9)
@@ -72,7 +72,7 @@ def test_fast_equals_dense_zero_approach(two_span, name, method):
     veh = load_vehicle(name)
     integ = INTEGRATORS[method]()
     road = _road(two_span, veh, SPEED, 0.0, integ.dt, seed=12)
-    fast = simulate(two_span, veh, SPEED, road, approach=0.0, integrator=integ)
+    fast = simulate(two_span, veh, SPEED, road, approach=0.0, integrator=integ, modes="all")
     ref = simulate_dense(two_span, veh, SPEED, road, approach=0.0, integrator=integ)
     assert fast.front_position[0] == 0.0
     _assert_same(fast, ref, veh, 1e-9)
@@ -83,7 +83,7 @@ def test_fast_equals_dense_three_spans(three_span, name):
     veh = load_vehicle(name)
     integ = wilson(0.005)
     road = _road(three_span, veh, SPEED, 5.0, integ.dt, seed=13)
-    fast = simulate(three_span, veh, SPEED, road, approach=5.0, integrator=integ)
+    fast = simulate(three_span, veh, SPEED, road, approach=5.0, integrator=integ, modes="all")
     ref = simulate_dense(three_span, veh, SPEED, road, approach=5.0, integrator=integ)
     _assert_same(fast, ref, veh, 1e-9)
 
@@ -98,25 +98,26 @@ def test_fast_equals_dense_preset_two_span_two_axle_100kmh():
     veh = load_vehicle("2-axle")
     speed = 100 / 3.6
     road = _road(model, veh, speed, 100.0, 0.002, seed=3)
-    fast = simulate(model, veh, speed, road)
+    fast = simulate(model, veh, speed, road, modes="all")
     ref = simulate_dense(model, veh, speed, road)
     assert fast.front_position[0] == -100.0 and fast.n_steps > 2000
     _assert_same(fast, ref, veh, 1e-9)
 
 
+@pytest.mark.parametrize("modes", ["all", "auto"])
 @pytest.mark.parametrize("n_profiles", [3, 150])
 @pytest.mark.parametrize("name", ["2-axle", "5-axle"])
-def test_batched_equals_single_profile_runs(two_span, name, n_profiles):
-    """150 profiles also changes the internal block length (54 steps) and the approach stepping."""
+def test_batched_equals_single_profile_runs(two_span, name, n_profiles, modes):
+    """150 profiles also changes the block length and the loop order of the small products."""
     veh = load_vehicle(name)
     integ = wilson(0.005)
     approach = 30.0
     road = _road(two_span, veh, SPEED, approach, integ.dt, n_profiles=n_profiles, seed=21)
-    batch = simulate(two_span, veh, SPEED, road, approach=approach, integrator=integ)
+    batch = simulate(two_span, veh, SPEED, road, approach=approach, integrator=integ, modes=modes)
     assert batch.moments.shape[0] == n_profiles
     picks = range(n_profiles) if n_profiles <= 3 else (0, 77, n_profiles - 1)
     for i in picks:
-        one = simulate(two_span, veh, SPEED, road.select(i), approach=approach, integrator=integ)
+        one = simulate(two_span, veh, SPEED, road.select(i), approach=approach, integrator=integ, modes=modes)
         for field in ("moments", "deflection", "vehicle_displacements", "vehicle_velocities"):
             assert _rel(getattr(batch, field)[i], getattr(one, field)[0]) < 1e-12, field
         assert _rel(batch.contact_forces[i] - veh.static_loads, one.contact_forces[0] - veh.static_loads) < 1e-12
@@ -124,15 +125,16 @@ def test_batched_equals_single_profile_runs(two_span, name, n_profiles):
     assert _rel(batch.moments[0], batch.moments[1]) > 1e-3
 
 
+@pytest.mark.parametrize("modes", ["all", "auto"])
 @pytest.mark.parametrize("method", list(INTEGRATORS))
 @pytest.mark.parametrize("name", VEHICLES)
-def test_envelope_equals_envelope_of_run(two_span, name, method):
+def test_envelope_equals_envelope_of_run(two_span, name, method, modes):
     veh = load_vehicle(name)
     integ = INTEGRATORS[method]()
     approach = 5.0
     road = _road(two_span, veh, SPEED, approach, integ.dt, n_profiles=4, seed=31)
-    run = simulate(two_span, veh, SPEED, road, approach=approach, integrator=integ)
-    env = simulate_envelope(two_span, veh, SPEED, road, approach=approach, integrator=integ)
+    run = simulate(two_span, veh, SPEED, road, approach=approach, integrator=integ, modes=modes)
+    env = simulate_envelope(two_span, veh, SPEED, road, approach=approach, integrator=integ, modes=modes)
     ref = Envelope.from_run(run)
     for field in ("moment_max", "moment_min", "deflection_min", "contact_min"):
         got, want = getattr(env, field), getattr(ref, field)
@@ -146,12 +148,12 @@ def test_envelope_equals_envelope_of_run(two_span, name, method):
 
 
 def test_fast_equals_dense_across_block_boundaries(two_span):
-    """One profile, slow 5-axle: > 2048 coupled steps, i.e. many blocks and modal-shape chunks of the march."""
+    """One profile, slow 5-axle: > 2048 coupled steps, i.e. many blocks of the march."""
     veh = load_vehicle("5-axle")
     integ = wilson(0.002)
     speed = 5.0
     road = _road(two_span, veh, speed, 5.0, integ.dt, seed=41)
-    fast = simulate(two_span, veh, speed, road, approach=5.0, integrator=integ)
+    fast = simulate(two_span, veh, speed, road, approach=5.0, integrator=integ, modes="all")
     ref = simulate_dense(two_span, veh, speed, road, approach=5.0, integrator=integ)
     on_deck = np.any((fast.axle_positions >= 0) & (fast.axle_positions <= two_span.length), axis=1)
     assert np.count_nonzero(on_deck) > 2048

@@ -8,14 +8,15 @@ import numpy as np
 import pytest
 
 from engine.approach import entry_state, impulse_responses
-from engine.batch import moment_envelope, speed_factors
+from engine.batch import speed_factors
 from engine.bridge import Bridge, build_bridge_model
 from engine.integrators import newmark, wilson
-from engine.marching import first_coupled_step, march
+from engine.march import Histories, make_crossing, march
+from engine.modal import modal_basis
 from engine.presets import load_bridge, load_vehicle
 from engine.road import iso8608_profiles
 from engine.scenario import KMH, RoadSpec, Scenario, run_scenario
-from engine.simulate import _inputs, crossing_grid, path_extent, simulate_dense
+from engine.simulate import crossing_grid, moment_envelope, path_extent, simulate_dense
 
 VEHICLES = ["2-axle", "5-axle", "sprung-mass", "moving-force"]
 
@@ -35,16 +36,16 @@ def test_entry_state_equals_stepping_the_approach(name, method):
     model = build_bridge_model(Bridge(spans=(6.0, 6.0), element_length=1.0))
     veh, integ, speed, approach = load_vehicle(name), method(0.005), 15.0, 30.0
     road = iso8608_profiles("C", *path_extent(model.length, veh, speed, approach, integ.dt), n_profiles=3, seed=4)
-    inp = _inputs(model, veh, speed, road, approach, integ.dt)
-    first = first_coupled_step(model.length, inp.X)
-    assert first > 100
-    approach_blocks = [b for b in march(model, veh, inp.X, inp.g, inp.f_axle, integ) if b.eta is None]
-    stepped_y, stepped_v = approach_blocks[-1].y_v[-1], approach_blocks[-1].v_v[-1]
-    assert approach_blocks[-1].start + approach_blocks[-1].n - 1 == first
-    entry = entry_state(veh, integ, speed, road, inp.X[:first + 1])
+    c = make_crossing(modal_basis(model, "all", integ.dt), veh, speed, road, approach, integ)
+    assert c.first_coupled > 100
+    stepped = Histories()
+    march(c, stepped)
+    first = c.first_coupled
+    entry = entry_state(c.tables, speed, road, c.X[:first + 1])
     nv = veh.n_dof
-    assert np.max(np.abs(stepped_y)) > 1e-4
-    for got, want in ((entry[:nv], stepped_y), (entry[nv:2 * nv], stepped_v)):
+    want_y, want_v = stepped.vehicle_displacements[:, first].T, stepped.vehicle_velocities[:, first].T
+    assert np.max(np.abs(want_y)) > 1e-4
+    for got, want in ((entry[:nv], want_y), (entry[nv:2 * nv], want_v)):
         assert np.max(np.abs(got - want)) <= 1e-11 * np.max(np.abs(want))
 
 
@@ -53,7 +54,7 @@ def test_moment_envelope_equals_dense_reference(name):
     model = build_bridge_model(Bridge(spans=(6.0, 6.0), element_length=1.0))
     veh, integ, speed, approach = load_vehicle(name), wilson(0.005), 20.0, 12.0
     road = iso8608_profiles("B", *path_extent(model.length, veh, speed, approach, integ.dt), n_profiles=2, seed=9)
-    m_max, m_min = moment_envelope(model, veh, speed, road, approach, integ)
+    m_max, m_min = moment_envelope(model, veh, speed, road, approach, integ, modes="all")
     for p in range(2):
         ref = simulate_dense(model, veh, speed, road.select(p), approach, integ).moments[0]
         scale = np.max(np.abs(ref))
@@ -104,7 +105,7 @@ def test_study_factors_equal_the_dense_solution_for_the_paper_pairs(bridge, vehi
     static = static_envelope(model, v)
     for speed_kmh in (60.0, 110.0):
         speed = speed_kmh * KMH
-        row = speed_factors(b, v, "B", speed, 2, seed=3, approach=5.0)
+        row = speed_factors(b, v, "B", speed, 2, seed=3, approach=5.0, modes="all")
         road = iso8608_profiles("B", *path_extent(model.length, v, speed, 5.0, 0.002), n_profiles=2, seed=3)
         dense = simulate_dense(model, v, speed, road.select(1), 5.0, wilson())
         reference = amplification_factors(model, Envelope.from_run(dense), static)
