@@ -21,11 +21,13 @@ The step:
    ``x_s = [m·s_b + c_m (c·s_b) − w0 Σ_i (ψ_i⁰ − ψ_i)(P_i + q_i⁰)] / D``.
 2. The vehicle's free θ-displacement ``x_f = Q s_v`` (``Q = S⁻¹ [M_v m + C_v' c]``, ``S`` the
    vehicle's effective stiffness without its tyres, :mod:`engine.coupling`).
-3. The θ-point tyre forces ``F`` from the tyre law
+3. The θ-point tyre forces ``F = P + ΔF`` from the tyre law
    ``F_i = P_i + q_i^θ + h_i (ψ_iᵀx_b − x_{d_i}) − C_t,i (ψ_iᵀ(c·s_b) − (c·s_v)_{d_i}) − K_t,i Σ_j R_ij F_j``
-   with ``x_b = x_s − D⁻¹ Σ_j ψ_j F_j`` and ``x_v = x_f + R_v (F − P)``: a small system ``A F = b``,
-   ``A = I + H (G + V) + K_t R`` (``G = ψᵀ D⁻¹ ψ``, ``V = EᵀS⁻¹E`` the vehicle's compliance at its
-   axles, ``R`` the residual flexibility between the axles, :mod:`engine.modal`).
+   with ``x_b = x_s − D⁻¹ Σ_j ψ_j F_j`` and ``x_v = x_f + R_v ΔF``: a small system ``A ΔF = b`` for the
+   dynamic part, ``A = I + H (G + V) + K_t R`` (``G = ψᵀ D⁻¹ ψ``, ``V = EᵀS⁻¹E`` the vehicle's
+   compliance at its axles, ``R`` the residual flexibility between the axles, :mod:`engine.modal`),
+   ``b = q^θ + H (ψᵀx_s − x_f) − C_t (ψᵀ(c·s_b) − c·s_v) − H G P − K_t R P`` — so that a vehicle at
+   rest on a smooth road stays exactly at rest.
 4. ``x_b``, ``x_v`` and the new states ``s ← L0 x + L1 s``.
 5. The tyre forces at the step's end ``F' = P + q + K_t (w − y_d) + C_t (ẇ − ẏ_d)``, the deck under
    the tyres being ``w = ψᵀη − R F'`` (a second small system when there is a residual), and the
@@ -194,7 +196,8 @@ def step_geometry(x_next, scheme, deck, axles, g):
     Shapes ψ under the axles at the step's end ``x_next`` (m; ``psi0`` must hold those of the
     step's start), ``G = ψᵀD⁻¹ψ``, the residual flexibility ``R`` between axles,
     ``A = I + H(G + V) + K_t R``, ``B1 = I + K_t R``, their inverses, the load-position correction
-    ``−w0 (ψ⁰ − ψ)ᵀ/D`` and ``−D⁻¹ψᵀ`` (n_modes, n_axles), and ``P + H V P`` per axle.
+    ``−w0 (ψ⁰ − ψ)ᵀ/D`` and ``−D⁻¹ψᵀ`` (n_modes, n_axles), and ``H G P + K_t R P`` per axle (what the
+    static loads take from the tyre law through the deck).
     """
     P, kt, ct, h, dof, Q, Rv, V = axles
     element, shape, psi, psi0, G, R, A, A_inv, B1, B1_inv, correction, load_shape, vehicle_static = g
@@ -221,11 +224,11 @@ def step_geometry(x_next, scheme, deck, axles, g):
             R[i, j] = r
     if dof.shape[0] > 0:
         for i in range(n_axles):
-            vehicle_static[i] = P[i]
+            vehicle_static[i] = 0.0
             for j in range(n_axles):
                 A[i, j] = (1.0 if i == j else 0.0) + h[i] * (G[i, j] + V[i, j]) + kt[i] * R[i, j]
                 B1[i, j] = (1.0 if i == j else 0.0) + kt[i] * R[i, j]
-                vehicle_static[i] += h[i] * V[i, j] * P[j]
+                vehicle_static[i] += (h[i] * G[i, j] + kt[i] * R[i, j]) * P[j]
         _invert(A, A_inv)
         _invert(B1, B1_inv)
 
@@ -338,20 +341,31 @@ def coupled_step(p0, p1, t, coupled, scheme, deck, axles, path, heights, slopes,
             for p in range(p0, p1):
                 zv[d, p] = c0 * vehicle[0, d, p] + c1 * vehicle[1, d, p] + c2 * vehicle[2, d, p]
 
-        # 3. the θ-point tyre forces: A F = b
+        # 3. the θ-point tyre forces F = P + ΔF: A ΔF = b
         for i in range(n_axles):
             d = dof[i]
-            static, h_i, c_i = vehicle_static[i], h[i], ct[i]     # P + h V P
+            static, h_i, c_i = vehicle_static[i], h[i], ct[i]     # H G P + K_t R P
             for p in range(p0, p1):
-                b[i, p] = (static + w0 * q0[i, p] + w1 * q1[i, p] + h_i * (proj_x[i, p] - xf[d, p])
-                           - c_i * (proj_z[i, p] - zv[d, p]))
-        product(A_inv, b, F, p0, p1, False)
-        if any_lifted:
+                b[i, p] = (w0 * q0[i, p] + w1 * q1[i, p] + h_i * (proj_x[i, p] - xf[d, p])
+                           - c_i * (proj_z[i, p] - zv[d, p]) - static)
+        product(A_inv, b, F, p0, p1, False)                  # F holds ΔF for now
+        if any_lifted:                                       # out of contact: F = 0, i.e. ΔF = −P
             for p in range(p0, p1):
                 if lifted[p] != 0.0:
-                    _solve_in_contact(A, b[:, p].copy(), on[:, p].copy(), column)
+                    for i in range(n_axles):             # in ΔF form: A ΔF = b, with ΔF_i = −P_i fixed off contact
+                        column[i] = b[i, p]
+                        for j in range(n_axles):
+                            if on[j, p] == 0.0:
+                                column[i] += A[i, j] * P[j]
+                    _solve_in_contact(A, column.copy(), on[:, p].copy(), column)
                     for i in range(n_axles):
-                        F[i, p] = column[i]
+                        F[i, p] = column[i] if on[i, p] != 0.0 else -P[i]
+        for i in range(n_axles):
+            for p in range(p0, p1):
+                b[i, p] = F[i, p]                            # ΔF, for x_v = x_f + R_v ΔF
+            static = P[i]
+            for p in range(p0, p1):
+                F[i, p] += static
     else:
         for i in range(n_axles):
             for p in range(p0, p1):
@@ -367,10 +381,6 @@ def coupled_step(p0, p1, t, coupled, scheme, deck, axles, path, heights, slopes,
                 new_bridge[1, mode, p] = L0[1] * x + L1[1, 0] * u + L1[1, 1] * v + L1[1, 2] * a
                 new_bridge[2, mode, p] = L0[2] * x + L1[2, 0] * u + L1[2, 1] * v + L1[2, 2] * a
     if dynamic:
-        for i in range(n_axles):                             # F − P, for x_v = x_f + R_v (F − P)
-            static = P[i]
-            for p in range(p0, p1):
-                b[i, p] = F[i, p] - static
         product(Rv, b, xf, p0, p1, True)
     for d in range(nv):
         for p in range(p0, p1):

@@ -38,12 +38,12 @@ from .bridge import Bridge
 from .errors import InputError, check_finite_result
 from .integrators import WILSON_THETA
 from .batch import speed_factors
-from .scenario import KMH, RoadSpec, Scenario
+from .scenario import DEFAULT_CONTACT, DEFAULT_MODES, KMH, RoadSpec, Scenario
 from .vehicle import Vehicle
 
 STD_DDOF = 1  # standard deviations over profiles are sample standard deviations (n - 1)
 LOCATION_KEYS = ("max_sagging_x", "max_hogging_x")  # per-unit arrays that are not factors
-PAPER_SPEEDS = "10:120:1.08"  # km/h: SPEC §6, 0.3 m/s increments
+PAPER_SPEEDS = "paper"  # km/h: 10, then the multiples of 1.08 km/h (0.3 m/s) from 10.8 to 119.88, then 120
 PAPER_BRIDGES = ("simply-supported-15", "continuous-2x15")
 PAPER_VEHICLES = ("2-axle", "5-axle")
 PAPER_CLASSES = ("A", "B")
@@ -78,7 +78,8 @@ class SweepResult:
     values : factor name → (n_speeds, n_profiles) factor (dimensionless), in report order.
     max_sagging_x, max_hogging_x : (n_speeds, n_profiles) x (m from the bridge's left end) of the
         largest total sagging / hogging moment of each crossing.
-    approach, dt, integrator, theta : the settings every crossing used (m, s, name, θ).
+    approach, dt, integrator, theta, modes, contact : the settings every crossing used (m, s, name, θ,
+        bridge modes, tyre contact model).
     elapsed_s : wall time of the whole sweep (s).
     """
 
@@ -95,6 +96,8 @@ class SweepResult:
     dt: float = 0.002
     integrator: str = "wilson"
     theta: float = WILSON_THETA
+    modes: str | int = DEFAULT_MODES
+    contact: str = DEFAULT_CONTACT
     elapsed_s: float = 0.0
     meta: dict = field(default_factory=dict)
 
@@ -137,7 +140,8 @@ class SweepResult:
         """The :class:`Scenario` of this sweep at ``speed_kmh`` (run profile k with ``first_profile=k``)."""
         return Scenario(bridge=self.bridge, vehicle=self.vehicle, speed=speed_kmh * KMH,
                         road=RoadSpec(roughness=self.roughness, seed=self.seed), approach=self.approach,
-                        integrator=self.integrator, dt=self.dt, theta=self.theta)
+                        integrator=self.integrator, dt=self.dt, theta=self.theta, modes=self.modes,
+                        contact=self.contact)
 
     def to_dataframe(self, summary: bool = False):
         """A pandas DataFrame (pandas must be installed).
@@ -172,20 +176,31 @@ def _pandas():
 # ---------------------------------------------------------------------------
 # inputs
 # ---------------------------------------------------------------------------
+def paper_speeds() -> np.ndarray:
+    """The published study's speeds (km/h): 10, then 1.08·k for k = 10 … 111 (10.8 … 119.88), then 120.
+
+    Every speed the paper reports is a multiple of 1.08 km/h (0.3 m/s); 104 speeds.
+    """
+    return np.round(np.concatenate([[10.0], 1.08 * np.arange(10, 112), [120.0]]), 10)
+
+
 def speed_range(text: str) -> np.ndarray:
     """Speeds (km/h) from ``"start:stop:step"``: start, start + step, … up to stop, stop always included.
 
-    A single number gives one speed. Raises :class:`InputError` naming ``speeds``.
+    A single number gives one speed; ``"paper"`` gives :func:`paper_speeds`. Raises :class:`InputError`
+    naming ``speeds``.
     """
+    if str(text).strip().lower() == "paper":
+        return paper_speeds()
     parts = str(text).split(":")
     try:
         numbers = [float(p) for p in parts]
     except ValueError:
-        raise InputError(f"speeds: expected START:STOP:STEP in km/h, got {text!r}") from None
+        raise InputError(f"speeds: expected START:STOP:STEP in km/h, one speed or paper, got {text!r}") from None
     if len(numbers) == 1:
         numbers = [numbers[0], numbers[0], 1.0]
     if len(numbers) != 3 or not all(np.isfinite(numbers)):
-        raise InputError(f"speeds: expected START:STOP:STEP in km/h, got {text!r}")
+        raise InputError(f"speeds: expected START:STOP:STEP in km/h, one speed or paper, got {text!r}")
     start, stop, step = numbers
     if start <= 0 or stop < start or step <= 0:
         raise InputError(f"speeds: need 0 < START <= STOP and STEP > 0, got {text!r}")
@@ -252,12 +267,15 @@ class WorkUnit:
     dt: float = 0.002
     integrator: str = "wilson"
     theta: float = WILSON_THETA
+    modes: str | int = DEFAULT_MODES
+    contact: str = DEFAULT_CONTACT
 
     def scenario(self) -> Scenario:
         """The crossing of this unit (validates every setting)."""
         return Scenario(bridge=self.bridge, vehicle=self.vehicle, speed=self.speed_kmh * KMH,
                         road=RoadSpec(roughness=self.roughness, seed=self.seed), approach=self.approach,
-                        integrator=self.integrator, dt=self.dt, theta=self.theta)
+                        integrator=self.integrator, dt=self.dt, theta=self.theta, modes=self.modes,
+                        contact=self.contact)
 
     def settings(self) -> dict:
         """Every input of the unit as a JSON-ready dict (what its results depend on)."""
@@ -291,24 +309,36 @@ class WorkUnit:
 def run_unit(unit: WorkUnit) -> dict[str, np.ndarray]:
     """Compute one work unit: factor name → (n_profiles,) plus ``max_sagging_x``/``max_hogging_x`` (m)."""
     return sweep_speed(unit.bridge, unit.vehicle, unit.roughness, unit.speed_kmh, unit.n_profiles, unit.seed,
-                       unit.approach, unit.dt, unit.integrator, unit.theta)
+                       unit.approach, unit.dt, unit.integrator, unit.theta, unit.modes, unit.contact)
 
 
 def sweep_units(bridge: Bridge, vehicle: Vehicle, roughness: str, speeds_kmh, n_profiles: int = 100,
                 seed: int = 1, approach: float = 100.0, dt: float = 0.002, integrator: str = "wilson",
-                theta: float = WILSON_THETA) -> list[WorkUnit]:
+                theta: float = WILSON_THETA, modes: str | int = DEFAULT_MODES,
+                contact: str = DEFAULT_CONTACT) -> list[WorkUnit]:
     """The validated work units of one sweep, one per speed, in speed order."""
     speeds = _speeds(speeds_kmh)
     n_profiles = _profiles(n_profiles)
-    units = [WorkUnit(bridge, vehicle, RoadSpec(roughness=roughness).roughness, float(v), n_profiles,
-                      seed, approach, dt, integrator, theta) for v in speeds]
-    units[0].scenario()  # validates seed, approach, dt, integrator, theta (speeds are checked above)
-    return units
+    check = Scenario(bridge=bridge, vehicle=vehicle, speed=float(speeds[0]) * KMH, road=RoadSpec(roughness=roughness,
+                     seed=seed), approach=approach, integrator=integrator, dt=dt, theta=theta, modes=modes,
+                     contact=contact)        # validates every setting (the speeds are checked above)
+    _check_modes_fit(check)
+    return [WorkUnit(bridge, vehicle, check.road.roughness, float(v), n_profiles, seed, approach, dt, integrator,
+                     theta, check.modes, contact) for v in speeds]
+
+
+def _check_modes_fit(scenario: Scenario) -> None:
+    """The ``modes`` setting against the bridge (more modes than it has is an error, before anything runs)."""
+    from .batch import _model
+    from .modal import mode_count
+
+    mode_count(_model(scenario.bridge), scenario.modes, scenario.dt)
 
 
 def sweep(bridge: Bridge | str, vehicle: Vehicle | str, roughness: str, speeds_kmh, n_profiles: int = 100,
           seed: int = 1, approach: float = 100.0, dt: float = 0.002, integrator: str = "wilson",
-          theta: float = WILSON_THETA, *, workers: int = 1, scheduler=None, store=None, resume: bool = False,
+          theta: float = WILSON_THETA, modes: str | int = DEFAULT_MODES, contact: str = DEFAULT_CONTACT, *,
+          workers: int = 1, scheduler=None, store=None, resume: bool = False,
           progress: bool | Callable = False) -> SweepResult:
     """Cross ``n_profiles`` random profiles of class ``roughness`` at every speed.
 
@@ -320,6 +350,8 @@ def sweep(bridge: Bridge | str, vehicle: Vehicle | str, roughness: str, speeds_k
     n_profiles : profiles per speed (the same profiles ``0 .. n_profiles - 1`` at every speed).
     seed : random seed of the profiles (profile ``k`` depends only on ``(seed, k)``).
     approach : road before the bridge (m); dt : time step (s); integrator, theta : time scheme.
+    modes : bridge modes integrated (``"all"``, ``"auto"`` or a number); contact : ``"bilateral"`` or
+        ``"unilateral"`` tyres.
     workers : local worker processes (1 = this process).
     scheduler : a Dask ``distributed.Client`` or a scheduler address (``"tcp://host:8786"``).
     store : a folder (or :class:`~engine.study_store.UnitStore`) where every finished unit is saved.
@@ -331,7 +363,8 @@ def sweep(bridge: Bridge | str, vehicle: Vehicle | str, roughness: str, speeds_k
     """
     start = time.perf_counter()
     bridge, vehicle = _bridge(bridge), _vehicle(vehicle)
-    units = sweep_units(bridge, vehicle, roughness, speeds_kmh, n_profiles, seed, approach, dt, integrator, theta)
+    units = sweep_units(bridge, vehicle, roughness, speeds_kmh, n_profiles, seed, approach, dt, integrator, theta,
+                        modes, contact)
     rows = execute_units(units, workers=workers, scheduler=scheduler, store=store, resume=resume, progress=progress)
     result = _combine_units(units, rows)
     result.elapsed_s = time.perf_counter() - start
@@ -340,7 +373,8 @@ def sweep(bridge: Bridge | str, vehicle: Vehicle | str, roughness: str, speeds_k
 
 def sweep_speed(bridge: Bridge, vehicle: Vehicle, roughness: str, speed_kmh: float, n_profiles: int,
                 seed: int = 1, approach: float = 100.0, dt: float = 0.002, integrator: str = "wilson",
-                theta: float = WILSON_THETA) -> dict[str, np.ndarray]:
+                theta: float = WILSON_THETA, modes: str | int = DEFAULT_MODES,
+                contact: str = DEFAULT_CONTACT) -> dict[str, np.ndarray]:
     """One work unit: all ``n_profiles`` profiles at one speed (km/h).
 
     Returns factor name → (n_profiles,) plus ``"max_sagging_x"`` and ``"max_hogging_x"`` (m).
@@ -350,14 +384,16 @@ def sweep_speed(bridge: Bridge, vehicle: Vehicle, roughness: str, speed_kmh: flo
     """
     scenario = Scenario(bridge=bridge, vehicle=vehicle, speed=speed_kmh * KMH,
                         road=RoadSpec(roughness=roughness, seed=seed), approach=approach,
-                        integrator=integrator, dt=dt, theta=theta)           # validates every setting
+                        integrator=integrator, dt=dt, theta=theta, modes=modes,
+                        contact=contact)           # validates every setting
     return speed_factors(bridge, vehicle, scenario.road.roughness, scenario.speed, n_profiles, seed,
-                         approach, dt, integrator, theta)
+                         approach, dt, integrator, theta, scenario.modes, contact)
 
 
 def combine(bridge: Bridge, vehicle: Vehicle, roughness: str, seed: int, n_profiles: int, speeds_kmh,
             rows: list[dict[str, np.ndarray]], approach: float = 100.0, dt: float = 0.002,
-            integrator: str = "wilson", theta: float = WILSON_THETA) -> SweepResult:
+            integrator: str = "wilson", theta: float = WILSON_THETA, modes: str | int = DEFAULT_MODES,
+            contact: str = DEFAULT_CONTACT) -> SweepResult:
     """Assemble per-speed work-unit results (from :func:`sweep_speed`) into a :class:`SweepResult`."""
     names = [n for n in rows[0] if n not in LOCATION_KEYS]
     values = {n: np.stack([r[n] for r in rows]) for n in names}
@@ -366,7 +402,7 @@ def combine(bridge: Bridge, vehicle: Vehicle, roughness: str, seed: int, n_profi
                        speeds_kmh=np.asarray(speeds_kmh, dtype=float), values=values,
                        max_sagging_x=np.stack([r["max_sagging_x"] for r in rows]),
                        max_hogging_x=np.stack([r["max_hogging_x"] for r in rows]),
-                       approach=approach, dt=dt, integrator=integrator, theta=theta)
+                       approach=approach, dt=dt, integrator=integrator, theta=theta, modes=modes, contact=contact)
 
 
 def _combine_units(units: list[WorkUnit], rows: list[dict[str, np.ndarray]]) -> SweepResult:
@@ -375,7 +411,7 @@ def _combine_units(units: list[WorkUnit], rows: list[dict[str, np.ndarray]]) -> 
     units, rows = [units[i] for i in order], [rows[i] for i in order]
     u = units[0]
     return combine(u.bridge, u.vehicle, u.roughness, u.seed, u.n_profiles, [v.speed_kmh for v in units], rows,
-                   u.approach, u.dt, u.integrator, u.theta)
+                   u.approach, u.dt, u.integrator, u.theta, u.modes, u.contact)
 
 
 def execute_units(units: list[WorkUnit], *, workers: int = 1, scheduler=None, store=None, resume: bool = False,
@@ -394,7 +430,7 @@ def execute_units(units: list[WorkUnit], *, workers: int = 1, scheduler=None, st
 # studies
 # ---------------------------------------------------------------------------
 STUDY_KEYS = ("name", "bridges", "vehicles", "classes", "speeds", "profiles", "seed", "approach", "dt",
-              "integrator", "theta")
+              "integrator", "theta", "modes", "contact")
 STUDY_REQUIRED = ("bridges", "vehicles", "classes")
 
 
@@ -417,6 +453,8 @@ class StudySpec:
     integrator: str = "wilson"
     theta: float = WILSON_THETA
     name: str = "study"
+    modes: str | int = DEFAULT_MODES
+    contact: str = DEFAULT_CONTACT
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "bridges", tuple(_bridge(b) for b in self.bridges))
@@ -432,7 +470,9 @@ class StudySpec:
         object.__setattr__(self, "classes", tuple(RoadSpec(roughness=c).roughness for c in self.classes))
         object.__setattr__(self, "speeds_kmh", tuple(float(v) for v in _speeds(self.speeds_kmh)))
         _profiles(self.n_profiles)
-        self.units()[0].scenario()  # validates seed, approach, dt, integrator, theta
+        object.__setattr__(self, "modes", self.units()[0].scenario().modes)   # validates every setting
+        for bridge in self.bridges:        # the cut-off must fit every bridge
+            _check_modes_fit(dataclasses.replace(self.units()[0].scenario(), bridge=bridge))
 
     def with_overrides(self, **changes) -> "StudySpec":
         """A copy with some fields replaced (e.g. ``n_profiles=10``)."""
@@ -440,7 +480,8 @@ class StudySpec:
 
     def units(self) -> list[WorkUnit]:
         """Every work unit, grouped by (bridge, vehicle, class), speeds ascending."""
-        return [WorkUnit(b, v, c, s, self.n_profiles, self.seed, self.approach, self.dt, self.integrator, self.theta)
+        return [WorkUnit(b, v, c, s, self.n_profiles, self.seed, self.approach, self.dt, self.integrator, self.theta,
+                         self.modes, self.contact)
                 for b in self.bridges for v in self.vehicles for c in self.classes for s in self.speeds_kmh]
 
     @property
@@ -459,8 +500,9 @@ def load_study(path: str | Path) -> StudySpec:
 
     Keys: ``bridges``, ``vehicles`` (lists of preset names or TOML paths, relative to the
     file's folder), ``classes`` (list), and optional ``name``, ``speeds`` (``"start:stop:step"``
-    km/h or a list of km/h; default ``"10:120:1.08"``), ``profiles`` (100), ``seed`` (1),
-    ``approach`` (m, 100), ``dt`` (s, 0.002), ``integrator`` (``"wilson"``), ``theta``.
+    km/h, ``"paper"`` or a list of km/h; default ``"paper"``), ``profiles`` (100), ``seed`` (1),
+    ``approach`` (m, 100), ``dt`` (s, 0.002), ``integrator`` (``"wilson"``), ``theta``, ``modes``
+    (``"auto"``, ``"all"`` or a number), ``contact`` (``"bilateral"`` or ``"unilateral"``).
     """
     path = Path(path)
     where = f"study {path.name}"
@@ -504,7 +546,10 @@ def load_study(path: str | Path) -> StudySpec:
 
     speeds = data.get("speeds", PAPER_SPEEDS)
     if not isinstance(speeds, (str, list)):
-        raise InputError(f"{where}: speeds must be \"start:stop:step\" or a list of km/h, got {speeds!r}")
+        raise InputError(f"{where}: speeds must be \"start:stop:step\", \"paper\" or a list of km/h, got {speeds!r}")
+    modes = data.get("modes", DEFAULT_MODES)
+    if isinstance(modes, bool) or not isinstance(modes, (str, int)):
+        raise InputError(f"{where}: modes must be \"auto\", \"all\" or a whole number of modes, got {modes!r}")
     return StudySpec(
         bridges=tuple(_bridge(located(n)) for n in names("bridges")),
         vehicles=tuple(_vehicle(located(n)) for n in names("vehicles")),
@@ -512,7 +557,7 @@ def load_study(path: str | Path) -> StudySpec:
         n_profiles=typed("profiles", int, 100), seed=typed("seed", int, 1),
         approach=typed("approach", float, 100.0), dt=typed("dt", float, 0.002),
         integrator=typed("integrator", str, "wilson"), theta=typed("theta", float, WILSON_THETA),
-        name=typed("name", str, path.stem),
+        name=typed("name", str, path.stem), modes=modes, contact=typed("contact", str, DEFAULT_CONTACT),
     )
 
 

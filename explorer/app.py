@@ -8,14 +8,17 @@ from pathlib import Path
 
 import viser
 
+from . import session as ss
 from .client_session import ClientSession
 
 
 class ExplorerApp:
     """A viser server whose every client gets its own session (controls, scenario, scene)."""
 
-    def __init__(self, host: str = "127.0.0.1", port: int = 8080, output_dir: Path | None = None) -> None:
+    def __init__(self, host: str = "127.0.0.1", port: int = 8080, output_dir: Path | None = None,
+                 modes: str | int = "auto", contact: str = "bilateral") -> None:
         self.output_dir = Path(output_dir) if output_dir is not None else None
+        self.settings = ss.Settings(modes=modes, contact=contact)     # every new tab starts from these
         self.server = viser.ViserServer(host=host, port=port, label="vbi-explorer", verbose=False)
         self.server.scene.set_up_direction("+z")
         self.server.gui.configure_theme(control_width="large", dark_mode=False)
@@ -30,7 +33,7 @@ class ExplorerApp:
         return f"http://{'127.0.0.1' if host in ('0.0.0.0', '') else host}:{self.server.get_port()}"
 
     def _connect(self, client: viser.ClientHandle) -> None:
-        session = ClientSession(client, self.output_dir)
+        session = ClientSession(client, self.output_dir, self.settings)
         with self._lock:
             self.sessions[client.client_id] = session
 
@@ -48,9 +51,21 @@ class ExplorerApp:
         self.server.stop()
 
 
-def serve(host: str = "127.0.0.1", port: int = 8080, output_dir: Path | None = None) -> int:
-    """Run the explorer until Ctrl-C; prints the URL. Returns the exit status."""
-    app = ExplorerApp(host, port, output_dir)
+def serve(host: str = "127.0.0.1", port: int = 8080, output_dir: Path | None = None, modes: str | int = "auto",
+          contact: str = "bilateral") -> int:
+    """Run the explorer until Ctrl-C; prints the URL. Returns the exit status.
+
+    The compiled kernel is loaded (or compiled, the first time after installing) before the URL is
+    printed, so the first tab does not wait for it.
+    """
+    import sys
+
+    from engine.warmup import warm_up
+
+    print("vbi explore: loading the compiled kernel (compiling it the first time takes a few seconds)...",
+          file=sys.stderr, flush=True)
+    warm_up()
+    app = ExplorerApp(host, port, output_dir, modes, contact)
     print(f"vbi explore: open {app.url} in a browser (Ctrl-C to stop)", flush=True)
     try:
         while True:

@@ -23,6 +23,7 @@ from pathlib import Path
 from engine.errors import InputError
 from engine.integrators import WILSON_THETA
 from engine.road import ROUGHNESS_CLASSES
+from engine.scenario import DEFAULT_CONTACT, DEFAULT_MODES
 
 DEFAULT_BRIDGE = "continuous-2x15"
 DEFAULT_VEHICLE = "2-axle"
@@ -55,6 +56,16 @@ def _int(field: str, text: str) -> int:
         raise InputError(f"{field}: must be an integer, got {text!r}") from None
 
 
+def solver_options(p: argparse.ArgumentParser) -> None:
+    """``--modes`` and ``--contact`` (run, sweep, study, explore)."""
+    p.add_argument("--modes", default=DEFAULT_MODES, metavar="all|auto|N",
+                   help="bridge modes integrated, the rest by static correction: all, auto (modes below the "
+                        "time step's Nyquist frequency 1/(2 dt)) or a number (default %(default)s)")
+    p.add_argument("--contact", default=DEFAULT_CONTACT, metavar="bilateral|unilateral",
+                   help="tyre contact: bilateral (the paper's linear tyre, may pull) or unilateral (wheels lift "
+                        "off) (default %(default)s)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="vbi", description="Vehicle–bridge interaction: coupled dynamics and amplification factors.")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
@@ -83,13 +94,14 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--dt", default="0.002", help="time step in s (default %(default)s)")
     run.add_argument("--integrator", default="wilson", help="wilson or newmark (default %(default)s)")
     run.add_argument("--theta", default=str(WILSON_THETA), help="Wilson θ >= 1.37 (default %(default)s)")
+    solver_options(run)
     run.add_argument("--json", action="store_true", help="print one JSON object")
     run.add_argument("--out", help="write the time histories to FILE.csv or FILE.npz")
     run.add_argument("--rrd", help="write a rerun recording (histories, 3D beam, factors) to FILE.rrd")
 
     from . import studies
 
-    studies.add_parsers(sub, scenario_options)
+    studies.add_parsers(sub, scenario_options, solver_options)
 
     bench = sub.add_parser("bench", help="measure the engine's speed")
     bench.add_argument("--json", action="store_true", help="print one JSON object")
@@ -105,6 +117,7 @@ def build_parser() -> argparse.ArgumentParser:
     explore.add_argument("--host", default="127.0.0.1", help="address to bind (default %(default)s)")
     explore.add_argument("--port", default="8080", help="port (default %(default)s; the next free one if taken)")
     explore.add_argument("--output-dir", default="./recordings", help="folder for saved recordings (default %(default)s)")
+    solver_options(explore)
     return parser
 
 
@@ -140,8 +153,14 @@ def _scenario(args: argparse.Namespace):
     dt = _float("dt", args.dt)
     if dt <= 0:
         raise InputError(f"dt: must be > 0 s, got {args.dt!r}")
-    return Scenario(bridge=bridge, vehicle=vehicle, speed=speed_kmh * KMH, road=road, approach=approach,
-                    integrator=args.integrator, dt=dt, theta=_float("theta", args.theta))
+    scenario = Scenario(bridge=bridge, vehicle=vehicle, speed=speed_kmh * KMH, road=road, approach=approach,
+                        integrator=args.integrator, dt=dt, theta=_float("theta", args.theta), modes=args.modes,
+                        contact=args.contact)
+    from engine.batch import _model
+    from engine.modal import mode_count
+
+    mode_count(_model(bridge), scenario.modes, dt)     # more modes than the bridge has: refused before running
+    return scenario
 
 
 def _check_out(path_text: str | None) -> Path | None:
@@ -239,7 +258,10 @@ def cmd_explore(args: argparse.Namespace) -> int:
     port = _int("port", args.port)
     if not 1 <= port <= 65535:
         raise InputError(f"port: must be in 1..65535, got {args.port!r}")
-    return serve(args.host, port, Path(args.output_dir))
+    from engine.modal import check_modes
+    from engine.march import check_contact
+
+    return serve(args.host, port, Path(args.output_dir), modes=check_modes(args.modes), contact=check_contact(args.contact))
 
 
 COMMANDS = {"info": cmd_info, "run": cmd_run, "sweep": cmd_sweep, "study": cmd_study, "bench": cmd_bench,
@@ -260,6 +282,19 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     except FloatingPointError as exc:
         print(f"vbi: error: {exc}", file=sys.stderr)
+        return 1
+    except Exception as exc:       # a compile failure of the numba kernel: one line, no traceback
+        from engine.warmup import KernelError
+
+        try:
+            from numba.core.errors import NumbaError
+        except ImportError:         # pragma: no cover
+            NumbaError = KernelError
+        if not isinstance(exc, (KernelError, NumbaError)):
+            raise
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        message = first if isinstance(exc, KernelError) else f"kernel: the compiled kernel failed ({first})"
+        print(f"vbi: error: {message}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print("vbi: interrupted", file=sys.stderr)

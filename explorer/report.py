@@ -13,6 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
+from engine.simulate import lift_off_intervals
+
 N_BRIDGE_FREQUENCIES = 10  # bridge frequencies listed in reports
 
 
@@ -20,7 +22,7 @@ def _bridge_dict(model) -> dict:
     b = model.bridge
     return {
         "name": b.name, "spans_m": list(b.spans), "element_length_m": b.element_length,
-        "n_elements": model.n_nodes - 1,
+        "n_elements": model.n_nodes - 1, "n_free_dofs": model.n_free,
         "frequencies_hz": [float(f) for f in model.frequencies_hz[:N_BRIDGE_FREQUENCIES]],
         "rayleigh_alpha": float(model.alpha), "rayleigh_beta": float(model.beta),
     }
@@ -52,6 +54,7 @@ def run_dict(run) -> dict:
             "bridge": sc.bridge.name, "vehicle": sc.vehicle.name, "speed_kmh": sc.speed_kmh,
             "speed_m_s": sc.speed, "road": sc.road.describe(), "approach_m": sc.approach,
             "integrator": sc.integrator, "dt_s": sc.dt, "theta": sc.theta if sc.integrator == "wilson" else None,
+            "modes": sc.modes, "contact": sc.contact,
             "n_steps": run.result.n_steps if run.result is not None else None,
         },
         "factors": {name: float(values[0]) for name, values in f.values.items()},
@@ -63,10 +66,13 @@ def run_dict(run) -> dict:
         "max_total_sagging": {"value": float(f.max_total_sagging[0]), "x": float(f.max_total_sagging_x[0])},
         "max_total_hogging": {"value": float(f.max_total_hogging[0]), "x": float(f.max_total_hogging_x[0])},
         "contact": {
+            "model": sc.contact,
             "min_total_force": [float(c) for c in f.min_contact_force[0]],
             "loss_of_contact": bool(np.any(f.min_contact_force[0] <= 0.0)),
+            "lift_off": lift_off_intervals(run.result) if run.result is not None else None,
+            "unsettled_steps": int(run.result.unsettled_steps[0]) if run.result is not None else None,
         },
-        "bridge": _bridge_dict(run.model),
+        "bridge": _bridge_dict(run.model) | ({"modes_integrated": run.result.n_modes} if run.result is not None else {}),
         "vehicle": _vehicle_dict(sc.vehicle),
         "elapsed_s": run.elapsed_s,
     }
@@ -97,7 +103,8 @@ def run_text(data: dict) -> str:
     sc = data["scenario"]
     lines = [
         f"{sc['vehicle']} on {sc['bridge']} at {sc['speed_kmh']:.1f} km/h, road: {sc['road']}",
-        f"  {sc['n_steps']} steps of {sc['dt_s']:g} s ({sc['integrator']}), approach {sc['approach_m']:g} m",
+        f"  {sc['n_steps']} steps of {sc['dt_s']:g} s ({sc['integrator']}), approach {sc['approach_m']:g} m, "
+        f"{_modes_text(data)}, {sc['contact']} tyres",
         f"  bridge f (Hz): {_hz(data['bridge']['frequencies_hz'][:4])};  vehicle f (Hz): {_hz(data['vehicle']['frequencies_hz'])}",
         "",
         "  section  x [m]   static max [kN·m]   total max [kN·m]   max deflection [mm]",
@@ -113,12 +120,33 @@ def run_text(data: dict) -> str:
     forces = ", ".join(f"axle {i + 1} {c / 1e3:.1f} kN" for i, c in enumerate(contact["min_total_force"]))
     flag = "  LOSS OF CONTACT" if contact["loss_of_contact"] else ""
     lines.append(f"  min contact force: {forces}{flag}")
+    if contact["model"] == "unilateral":
+        lines.append("  " + _lift_off_text(contact["lift_off"]))
     if "out" in data:
         lines.append(f"  time histories written to {data['out']}")
     if "rrd" in data:
         lines.append(f"  rerun recording written to {data['rrd']} (open it with: rerun {data['rrd']})")
     lines.append(f"  elapsed {data['elapsed_s']:.3f} s")
     return "\n".join(lines)
+
+
+def _modes_text(data: dict) -> str:
+    n, total = data["bridge"].get("modes_integrated"), data["bridge"]["n_free_dofs"]
+    if n is None:
+        return f"modes {data['scenario']['modes']}"
+    return "all bridge modes" if n == total else f"{n} of {total} bridge modes + static correction"
+
+
+def _lift_off_text(lift_off: list) -> str:
+    if not any(lift_off):
+        return "lift-off: none"
+    parts = []
+    for i, intervals in enumerate(lift_off):
+        if intervals:
+            longest = max(intervals, key=lambda item: item["duration"])
+            parts.append(f"axle {i + 1} {len(intervals)}x (longest {longest['duration'] * 1e3:.0f} ms at "
+                         f"x = {longest['x_start']:.2f} m, gap {longest['max_gap'] * 1e3:.1f} mm)")
+    return "lift-off: " + "; ".join(parts)
 
 
 def history_columns(run) -> dict[str, np.ndarray]:

@@ -44,7 +44,8 @@ class Settings:
 
     ``spans`` (m, left to right), ``vehicle`` preset name, ``speed_kmh`` (km/h), ``road``
     (``"smooth"``, ``"A"`` … ``"E"`` or ``"bump"``), ``bump_height`` (m), ``seed`` and
-    ``profile`` (profile index of the seed).
+    ``profile`` (profile index of the seed); ``modes`` and ``contact`` as in
+    :class:`engine.scenario.Scenario` (set for the whole server by ``vbi explore``).
     """
 
     spans: tuple[float, ...] = (15.0, 15.0)
@@ -54,6 +55,8 @@ class Settings:
     bump_height: float = 0.05
     seed: int = 1
     profile: int = 0
+    modes: str | int = "auto"
+    contact: str = "bilateral"
 
     def replace(self, **changes) -> "Settings":
         return dataclasses.replace(self, **changes)
@@ -130,7 +133,8 @@ def road_spec(settings: Settings) -> RoadSpec:
 def scenario_for(settings: Settings) -> Scenario:
     """The engine :class:`Scenario` of validated settings (100 m approach, Wilson-θ, Δt = 0.002 s)."""
     return Scenario(bridge=bridge_for(settings.spans), vehicle=load_vehicle(settings.vehicle),
-                    speed=settings.speed_kmh * KMH, road=road_spec(settings), approach=APPROACH_M)
+                    speed=settings.speed_kmh * KMH, road=road_spec(settings), approach=APPROACH_M,
+                    modes=settings.modes, contact=settings.contact)
 
 
 def simulate(settings: Settings) -> ScenarioRun:

@@ -19,7 +19,7 @@ from engine.errors import InputError
 from engine.integrators import WILSON_THETA
 from engine.road import ROUGHNESS_CLASSES
 
-DEFAULT_SPEEDS = "10:120:1.08"
+DEFAULT_SPEEDS = "paper"
 DEFAULT_PROFILES = "100"
 UNITS_FOLDER = "units"
 
@@ -37,18 +37,21 @@ def add_execution_options(p: argparse.ArgumentParser) -> None:
                         "rerun recording in DIR (created if missing)")
 
 
-def add_parsers(sub, scenario_options) -> None:
+def add_parsers(sub, scenario_options, solver_options) -> None:
     """Add ``sweep`` and ``study`` to the ``vbi`` subcommands."""
     sweep = sub.add_parser("sweep", help="speed sweep of one bridge, vehicle and road class over random profiles")
     scenario_options(sweep)
     sweep.add_argument("--roughness", default="B", help=f"ISO 8608 class: {', '.join(ROUGHNESS_CLASSES)} (default %(default)s)")
-    sweep.add_argument("--speeds", default=DEFAULT_SPEEDS, help="START:STOP:STEP in km/h, stop included (default %(default)s)")
+    sweep.add_argument("--speeds", default=DEFAULT_SPEEDS,
+                       help="START:STOP:STEP in km/h (stop included), one speed, or paper: 10 km/h, the multiples "
+                            "of 1.08 km/h from 10.8 to 119.88, and 120 (default %(default)s)")
     sweep.add_argument("--profiles", default=DEFAULT_PROFILES, help="random profiles per speed (default %(default)s)")
     sweep.add_argument("--seed", default="1", help="random seed of the profiles (default %(default)s)")
     sweep.add_argument("--approach", default="100", help="road before the bridge in m (default %(default)s)")
     sweep.add_argument("--dt", default="0.002", help="time step in s (default %(default)s)")
     sweep.add_argument("--integrator", default="wilson", help="wilson or newmark (default %(default)s)")
     sweep.add_argument("--theta", default=str(WILSON_THETA), help="Wilson θ >= 1.37 (default %(default)s)")
+    solver_options(sweep)
     sweep.add_argument("--out", help="folder for the CSV tables and the resume store (created if missing)")
     add_execution_options(sweep)
 
@@ -60,6 +63,8 @@ def add_parsers(sub, scenario_options) -> None:
     study.add_argument("--speeds", help="override the speeds: START:STOP:STEP in km/h")
     study.add_argument("--profiles", help="override the number of profiles per speed")
     study.add_argument("--seed", help="override the random seed")
+    study.add_argument("--modes", metavar="all|auto|N", help="override the bridge modes integrated (default auto)")
+    study.add_argument("--contact", metavar="bilateral|unilateral", help="override the tyre contact (default bilateral)")
     add_execution_options(study)
 
 
@@ -158,7 +163,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     speeds = speed_range(args.speeds)
     units = sweep_units(bridge, vehicle, args.roughness, speeds, _number("profiles", args.profiles, int),
                         _number("seed", args.seed, int), _number("approach", args.approach),
-                        _number("dt", args.dt), args.integrator, _number("theta", args.theta))
+                        _number("dt", args.dt), args.integrator, _number("theta", args.theta), args.modes,
+                        args.contact)
     out = _out_folder(args.out, required=False)
     if args.resume and out is None:
         raise InputError("resume: needs --out DIR (finished work units are saved in DIR/units/)")
@@ -210,6 +216,7 @@ def study_spec(args: argparse.Namespace):
         speeds_kmh=speed_range(args.speeds) if args.speeds is not None else None,
         n_profiles=_number("profiles", args.profiles, int) if args.profiles is not None else None,
         seed=_number("seed", args.seed, int) if args.seed is not None else None,
+        modes=args.modes, contact=args.contact,
     )
 
 

@@ -30,6 +30,7 @@ def sweep_dict(result: SweepResult) -> dict:
             "seed": result.seed, "n_profiles": result.n_profiles, "approach_m": result.approach,
             "dt_s": result.dt, "integrator": result.integrator,
             "theta": result.theta if result.integrator == "wilson" else None,
+            "modes": result.modes, "contact": result.contact,
         },
         "speeds_kmh": _floats(result.speeds_kmh),
         "factors": {name: {"mean": _floats(result.mean(name)), "std": _floats(result.std(name))}
@@ -48,7 +49,8 @@ def sweep_text(result: SweepResult, elapsed_s: float) -> str:
     lines = [
         f"{result.vehicle.name} on {result.bridge.name}, road class {result.roughness}, seed {result.seed}: "
         f"{len(result.speeds_kmh)} speed(s) x {result.n_profiles} profile(s) = {result.n_simulations} crossings",
-        f"  approach {result.approach:g} m, dt {result.dt:g} s ({result.integrator}); "
+        f"  approach {result.approach:g} m, dt {result.dt:g} s ({result.integrator}), modes {result.modes}, "
+        f"{result.contact} tyres; "
         f"mean and std (n-1) over the profiles",
         "",
         "  speed  " + "".join(f"{n:>16}" for n in names) + "   x max sag  x max hog",
@@ -112,7 +114,8 @@ def study_dict(study: StudyResult) -> dict:
             "name": spec.name, "bridges": [b.name for b in spec.bridges], "vehicles": [v.name for v in spec.vehicles],
             "classes": list(spec.classes), "speeds_kmh": list(spec.speeds_kmh), "n_profiles": spec.n_profiles,
             "seed": spec.seed, "approach_m": spec.approach, "dt_s": spec.dt, "integrator": spec.integrator,
-            "theta": spec.theta if spec.integrator == "wilson" else None, "std_ddof": STD_DDOF,
+            "theta": spec.theta if spec.integrator == "wilson" else None, "modes": spec.modes,
+            "contact": spec.contact, "std_ddof": STD_DDOF,
         },
         "sweeps": [sweep_dict(result) for result in study.sweeps.values()],
         "n_simulations": study.n_simulations,

@@ -192,14 +192,12 @@ def test_console_script_exit_status_and_no_traceback():
 def test_non_finite_result_fails_loudly(capsys, monkeypatch):
     import engine.simulate as simulate
 
-    original = simulate.contact_forces
+    class Poisoned(simulate.Histories):
+        def add(self, row, n, out):
+            super().add(row, n, out)
+            self.contact_forces[..., 0] = np.nan
 
-    def poisoned(*args):
-        forces = original(*args)
-        forces[..., 0] = np.nan
-        return forces
-
-    monkeypatch.setattr(simulate, "contact_forces", poisoned)
+    monkeypatch.setattr(simulate, "Histories", Poisoned)
     status, out, err = run_cli(capsys, "run", *FAST, "--json")
     assert status == 1 and out == ""
     assert "NaN" in err and "Traceback" not in err

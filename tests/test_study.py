@@ -24,8 +24,10 @@ def test_speed_range_includes_both_ends_and_always_the_stop():
     assert speed_range("10:21:5").tolist() == [10.0, 15.0, 20.0, 21.0]
     assert speed_range("42").tolist() == [42.0]
     paper = speed_range(PAPER_SPEEDS)
-    assert len(paper) == 103 and paper[0] == 10.0 and paper[-1] == 120.0
-    np.testing.assert_allclose(np.diff(paper[:-1]), 1.08, rtol=1e-9)
+    # 10 km/h, then every multiple of 1.08 km/h (0.3 m/s) from 10.8 to 119.88, then 120: 104 speeds
+    assert len(paper) == 104 and paper[0] == 10.0 and paper[1] == 10.8 and paper[-2] == 119.88 and paper[-1] == 120.0
+    np.testing.assert_allclose(paper[1:-1] / 1.08, np.arange(10, 112), rtol=0, atol=1e-9)
+    assert speed_range("paper").tolist() == paper.tolist() == speed_range(" Paper ").tolist()
 
 
 @pytest.mark.parametrize("text", ["10:5:1", "0:10:1", "10:20:0", "10:20", "a:b:c", "10:20:-1", "nan:20:1", ""])
@@ -148,7 +150,7 @@ def test_paper_study_is_the_published_one():
     spec = paper_study()
     assert [b.name for b in spec.bridges] == ["simply-supported-15", "continuous-2x15"]
     assert [v.name for v in spec.vehicles] == ["2-axle", "5-axle"]
-    assert spec.classes == ("A", "B") and spec.n_profiles == 100 and len(spec.speeds_kmh) == 103
+    assert spec.classes == ("A", "B") and spec.n_profiles == 100 and len(spec.speeds_kmh) == 104
     assert spec.n_simulations == 82_400
 
 

@@ -268,5 +268,5 @@ def test_study_toml_with_an_unknown_key_is_rejected_before_anything_is_written(c
     status, out, err = run_cli(capsys, "study", "--config", str(config), "--out", str(tmp_path / "o"))
     assert status == 2 and err.count("\n") == 1
     assert err == ("vbi: error: study typo.toml: unknown key 'profils' (allowed: name, bridges, vehicles, classes, "
-                   "speeds, profiles, seed, approach, dt, integrator, theta)\n")
+                   "speeds, profiles, seed, approach, dt, integrator, theta, modes, contact)\n")
     assert not (tmp_path / "o").exists()

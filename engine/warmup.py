@@ -1,0 +1,45 @@
+"""Loading — or, the first time after installing, compiling — the numba kernel ahead of use.
+
+numba compiles :mod:`engine.kernel` on first call and caches the machine code beside the sources
+(or in numba's user cache folder when that is read-only); later processes load it in a fraction
+of a second. :func:`warm_up` runs one tiny crossing through every path (histories and envelope,
+bilateral and unilateral tyres, static correction and all modes) so that no user-facing call
+pays for compilation. A failure to compile becomes :class:`KernelError`, one line.
+"""
+
+from __future__ import annotations
+
+import time
+
+
+class KernelError(RuntimeError):
+    """The compiled kernel could not be built or loaded (the message is one line)."""
+
+
+def warm_up() -> float:
+    """Compile or load every kernel specialisation; returns the seconds it took."""
+    start = time.perf_counter()
+    try:
+        from numba.core.errors import NumbaError
+    except ImportError as exc:        # pragma: no cover - numba is a dependency
+        raise KernelError(f"kernel: numba is not installed ({exc})") from None
+    try:
+        from .bridge import Bridge, build_bridge_model
+        from .integrators import wilson
+        from .road import iso8608_profiles
+        from .simulate import moment_envelope, path_extent, simulate, simulate_envelope
+        from .vehicle import moving_force, sprung_mass
+
+        model = build_bridge_model(Bridge(spans=(2.0, 2.0), element_length=1.0, name="warm-up"))
+        integrator = wilson(0.005)
+        for vehicle in (sprung_mass(1000.0, 1.0e6, 1.0e3), moving_force(1000.0)):
+            road = iso8608_profiles("B", *path_extent(model.length, vehicle, 10.0, 0.5, integrator.dt),
+                                    n_profiles=2, seed=1)
+            for modes in ("all", 2):
+                simulate(model, vehicle, 10.0, road, 0.5, integrator, modes, "unilateral")
+                simulate_envelope(model, vehicle, 10.0, road, 0.5, integrator, modes, "bilateral")
+                moment_envelope(model, vehicle, 10.0, road, 0.5, integrator, modes)
+    except NumbaError as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise KernelError(f"kernel: the compiled time-stepping kernel could not be built ({first})") from None
+    return time.perf_counter() - start
