@@ -151,7 +151,7 @@ def test_paper_study_is_the_published_one():
     assert [b.name for b in spec.bridges] == ["simply-supported-15", "continuous-2x15"]
     assert [v.name for v in spec.vehicles] == ["2-axle", "5-axle"]
     assert spec.classes == ("A", "B") and spec.n_profiles == 100 and len(spec.speeds_kmh) == 104
-    assert spec.n_simulations == 82_400
+    assert spec.n_simulations == 83_200
 
 
 def test_study_toml_is_strict(tmp_path):
