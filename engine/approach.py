@@ -18,7 +18,7 @@ of profiles costs two matrix products — the same sum as stepping the recurrenc
 from __future__ import annotations
 
 import numpy as np
-import scipy.sparse as sparse
+from numba import njit
 
 from .coupling import VehicleTables
 from .road import RoadProfile
@@ -38,7 +38,8 @@ def impulse_responses(T: np.ndarray, B: np.ndarray, n: int) -> np.ndarray:
     return out[:, :n * k].reshape(d, n, k).transpose(1, 0, 2)
 
 
-def entry_state(tables: VehicleTables, speed: float, road: RoadProfile, X: np.ndarray) -> np.ndarray:
+def entry_state(tables: VehicleTables, speed: float, road: RoadProfile, X: np.ndarray,
+                heights: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
     """Vehicle state (displacements, velocities, accelerations stacked) at the first coupled step.
 
     Parameters
@@ -48,6 +49,7 @@ def entry_state(tables: VehicleTables, speed: float, road: RoadProfile, X: np.nd
     road : profiles (m, upward positive); the result has one column per profile.
     X : (F + 1, n_axles) axle positions (m) of steps ``0 .. F``, ``F`` the first coupled step
         (:func:`engine.march.first_coupled_step`); the vehicle starts at rest at step 0.
+    heights : the road's heights and slopes as (n_samples, n_p) C arrays, if already made.
 
     Returns
     -------
@@ -59,21 +61,41 @@ def entry_state(tables: VehicleTables, speed: float, road: RoadProfile, X: np.nd
         return np.zeros((3 * nv, n_p))
     T, B = tables.approach_matrices()
     w0, w1 = tables.integrator.load_weights
-    k = len(tables.P)
-    gamma = impulse_responses(T, B, first)[::-1]                      # Γ_{F-1-t}, t = 0 .. F-1
-    coef = np.zeros((first + 1, 3 * nv, k))                             # weight of f_s, s = 0 .. F
-    coef[:-1] += w0 * gamma
-    coef[1:] += w1 * gamma
-    idx, t = road.interpolation(X)                                      # (F+1)·k entries, axle fastest
+    gamma = impulse_responses(T, B, first)                              # Γ_j = T^j B, j = 0 .. F-1
+    idx, t = road.interpolation(X)
+    idx, t = idx.reshape(X.shape), t.reshape(X.shape)
     lo, hi = int(idx.min()), int(idx.max()) + 2
-    columns = np.concatenate([idx, idx + 1]) - lo
-    rows = np.tile(np.arange(len(idx)), 2)
-    C = coef.transpose(1, 0, 2).reshape(3 * nv, -1)                     # (3nv, (F+1)·k)
-    state = np.zeros((3 * nv, n_p))
-    for values, scale in ((road.heights, tables.kt), (road.slopes, tables.ct * speed)):
-        s = np.tile(scale, first + 1)
-        interp = sparse.csr_matrix((np.concatenate([s * (1.0 - t), s * t]), (rows, columns)),
-                                   shape=(len(idx), hi - lo))
-        weights = np.asarray((interp.T @ C.T).T)                          # (3nv, grid points)
-        state += weights @ values[:, lo:hi].T
-    return state
+    w_heights = np.zeros((3 * nv, hi - lo))
+    w_slopes = np.zeros((3 * nv, hi - lo))
+    _accumulate_weights(gamma, w0, w1, idx - lo, t, tables.kt, tables.ct * speed, w_heights, w_slopes)
+    if heights is None:
+        return w_heights @ road.heights[:, lo:hi].T + w_slopes @ road.slopes[:, lo:hi].T
+    return w_heights @ heights[0][lo:hi] + w_slopes @ heights[1][lo:hi]
+
+
+@njit(cache=True, nogil=True)
+def _accumulate_weights(gamma, w0, w1, idx, t, kt, ct_v, w_heights, w_slopes):
+    """Weights of the road's grid heights and slopes in the entry state.
+
+    Step s's road force on axle i, ``K_t r + C_t v r'`` with ``r`` interpolated between grid points
+    ``idx[s, i]`` and ``idx[s, i] + 1`` (weight ``t[s, i]``), enters the state at the first coupled
+    step ``F`` with ``w0 Γ_{F-1-s}`` (the θ-point load of step s) plus ``w1 Γ_{F-s}`` (of step s-1).
+    """
+    first = gamma.shape[0]
+    rows = gamma.shape[1]
+    for s in range(first + 1):
+        for i in range(idx.shape[1]):
+            j, right = idx[s, i], t[s, i]
+            left = 1.0 - right
+            for r in range(rows):
+                c = 0.0
+                if s < first:
+                    c += w0 * gamma[first - 1 - s, r, i]
+                if s > 0:
+                    c += w1 * gamma[first - s, r, i]
+                if c != 0.0:
+                    ch, cs = c * kt[i], c * ct_v[i]
+                    w_heights[r, j] += ch * left
+                    w_heights[r, j + 1] += ch * right
+                    w_slopes[r, j] += cs * left
+                    w_slopes[r, j + 1] += cs * right

@@ -483,13 +483,14 @@ def _settle_contact(p, t, coupled, scheme, deck, axles, path, heights, slopes, s
 
 @njit(cache=True, nogil=True)
 def advance(t0, t1, scheme, deck, axles, path, heights, slopes, state, spare_bridge, spare_vehicle, out,
-            unilateral, histories, g, w):
+            unilateral, histories, deflections, g, w):
     """March steps ``t0 .. t1-1`` for every profile; the end state of step ``t`` goes to entry ``t - t0`` of ``out``.
 
     ``state`` holds the state at ``t0`` (``g.psi`` the shapes under the axles there) and is left at
     ``t1``; ``spare_bridge``/``spare_vehicle`` have the shapes of ``state.bridge``/``state.vehicle``
     and are zero while the bridge is at rest. ``unilateral``: tyres may lift off; ``histories``:
-    write every output, else only what the moment envelope needs.
+    write every output, else only what the moment envelope needs; ``deflections``: also the
+    residual influence lines of the deflections.
     """
     bridge, vehicle, contact, q = state
     eta, eta_rate, forces, theta_forces, start_loads, out_vehicle, out_rate, out_contact, compression, road, \
@@ -539,7 +540,8 @@ def advance(t0, t1, scheme, deck, axles, path, heights, slopes, state, spare_bri
                     q[i, p] = q1[i, p]
         if has_residual:
             residual_lines(residual_moments, element, shape, moment_lines[row])
-            residual_lines(residual_deflections, element, shape, deflection_lines[row])
+            if deflections:
+                residual_lines(residual_deflections, element, shape, deflection_lines[row])
         if histories:
             for mode in range(n_modes):
                 for p in range(n_p):

@@ -25,7 +25,7 @@ from .road import RoadProfile
 from .vehicle import Vehicle
 
 CONTACT_MODELS = ("bilateral", "unilateral")
-BLOCK_VALUES = 4096   # step × profile entries per block: a block's states stay in the cache
+BLOCK_VALUES = 16384  # step × profile entries per block (measured: larger blocks spend less time in Python)
 
 
 def check_contact(contact: str) -> str:
@@ -129,8 +129,8 @@ def march(c: Crossing, reducer, contact: str = "bilateral", entry: np.ndarray | 
     Parameters
     ----------
     c : the crossing (:func:`make_crossing`).
-    reducer : an object with ``start(c, state, t0)``, ``add(row, n, out)`` and ``histories`` (whether it
-        needs every output); ``add`` gets the end states of steps ``row - 1 .. row + n - 2``, i.e. the
+    reducer : an object with ``start(c, state, t0)``, ``add(row, n, out)``, ``histories`` (whether it
+        needs every output) and optionally ``deflections`` (whether it needs the deflections); ``add`` gets the end states of steps ``row - 1 .. row + n - 2``, i.e. the
         states at time indices ``row .. row + n - 1`` (:data:`engine.kernel.Outputs`).
     contact : ``"bilateral"`` or ``"unilateral"`` tyres.
     entry : optional (3·n_v, n_p) vehicle state (m, m/s, m/s²) at the first coupled step; then the
@@ -166,14 +166,15 @@ def march(c: Crossing, reducer, contact: str = "bilateral", entry: np.ndarray | 
         state.contact[:] = ((forces >= 0.0) & (squeeze >= 0.0)).astype(float)
     reducer.start(c, state, t0)
     histories = bool(reducer.histories)
-    block = int(np.clip(BLOCK_VALUES // max(1, n_p), 8, 512))
+    deflections = histories or bool(getattr(reducer, "deflections", False))
+    block = int(np.clip(BLOCK_VALUES // max(1, n_p), 8, 1024))
     out = _outputs(block, n_p, n_modes, n_axles, n_v, n_nodes, histories)
     w = kernel.step_buffers(n_axles, n_modes, n_v, n_p)
     spare_bridge, spare_vehicle = np.zeros_like(state.bridge), np.zeros_like(state.vehicle)
     for start in range(t0, c.n_t - 1, block):
         stop = min(c.n_t - 1, start + block)
         kernel.advance(start, stop, scheme, deck, axles, path, heights[0], heights[1], state, spare_bridge,
-                       spare_vehicle, out, unilateral, histories, g, w)
+                       spare_vehicle, out, unilateral, histories, deflections, g, w)
         reducer.add(start + 1, stop - start, out)
     return out.unsettled.copy()
 

@@ -232,7 +232,7 @@ def moment_envelope(model: BridgeModel, vehicle: Vehicle, speed: float, road: Ro
     of :func:`simulate`'s moments to round-off.
     """
     c = _checked_crossing(model, vehicle, speed, road, approach, integrator, modes, "bilateral")
-    entry = entry_state(c.tables, speed, road, c.X[:c.first_coupled + 1])
+    entry = entry_state(c.tables, speed, road, c.X[:c.first_coupled + 1], heights)
     reducer = MomentEnvelope()
     march(c, reducer, "bilateral", entry=entry, heights=heights)
     check_finite_result("run", reducer.moment_max, reducer.moment_min)

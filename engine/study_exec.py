@@ -29,19 +29,31 @@ from .errors import InputError
 from .study_store import UnitStore
 
 BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+AUTO_WORKERS = "auto"           # the cores this process may use (small jobs stay in this process)
+POOL_MIN_COST = 2e7             # step × profile pairs below which "auto" does not start worker processes
+
+
+def available_cores() -> int:
+    """Cores this process may run on (its CPU affinity), at least 1."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):      # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
 DEFAULT_SCHEDULER_TIMEOUT = 10.0  # s, to connect to a Dask scheduler
 SCHEDULER_ADDRESS = re.compile(r"^(?:(?:tcp|tls|ws|wss|ucx)://)?(?:\[[0-9A-Fa-f:]+\]|[^\s/:\[\]]+):\d{1,5}$")
 
 
 def check_workers(workers) -> int:
-    """``workers`` as an integer >= 1 or :class:`InputError` naming ``workers``."""
+    """``workers`` as an integer >= 1 (``"auto"``: :func:`available_cores`) or :class:`InputError` naming ``workers``."""
+    if isinstance(workers, str) and workers.strip().lower() == AUTO_WORKERS:
+        return available_cores()
     if isinstance(workers, str):
         try:
             workers = int(workers)
         except ValueError:
-            raise InputError(f"workers: must be an integer >= 1, got {workers!r}") from None
+            raise InputError(f"workers: must be an integer >= 1 or auto, got {workers!r}") from None
     if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
-        raise InputError(f"workers: must be an integer >= 1, got {workers!r}")
+        raise InputError(f"workers: must be an integer >= 1 or auto, got {workers!r}")
     return int(workers)
 
 
@@ -110,7 +122,9 @@ def execute(units, *, workers: int = 1, scheduler=None, store=None, resume: bool
     Parameters
     ----------
     units : list of :class:`~engine.study.WorkUnit`.
-    workers : local processes (1 = this process); ignored with ``scheduler``.
+    workers : local processes (1 = this process), or ``"auto"``: the available cores, except for a job
+        too small to repay starting processes (below :data:`POOL_MIN_COST` steps × profiles), which
+        runs here. Ignored with ``scheduler``. The numbers do not depend on it.
     scheduler : a ``distributed.Client`` or a scheduler address (connected with ``scheduler_timeout`` s).
     store : folder or :class:`UnitStore`; every finished unit is saved there at once.
     resume : take units already in ``store`` (same settings) instead of computing them.
@@ -119,7 +133,10 @@ def execute(units, *, workers: int = 1, scheduler=None, store=None, resume: bool
     """
     from .study import run_unit
 
+    automatic = isinstance(workers, str) and workers.strip().lower() == AUTO_WORKERS
     workers = check_workers(workers)
+    if automatic and (scheduler is not None or sum(u.cost for u in units) < POOL_MIN_COST):
+        workers = 1
     if scheduler is not None and workers > 1:
         raise InputError("workers: choose either --workers or --scheduler")
     if resume and store is None:

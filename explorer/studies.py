@@ -24,8 +24,16 @@ DEFAULT_PROFILES = "100"
 UNITS_FOLDER = "units"
 
 
+def _cores() -> int:
+    from engine.study_exec import available_cores
+
+    return available_cores()
+
+
 def add_execution_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--workers", default="1", help="local worker processes (default %(default)s: this process)")
+    p.add_argument("--workers", default="auto", metavar="N|auto",
+                   help="local worker processes; auto: the cores available (%(cores)s here), small jobs in this "
+                        "process (default %(default)s)".replace("%(cores)s", str(_cores())))
     p.add_argument("--scheduler", help="address of a running Dask scheduler, e.g. tcp://127.0.0.1:8786")
     p.add_argument("--scheduler-timeout", default="10", help="seconds to wait for the scheduler (default %(default)s)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -93,13 +101,19 @@ def _execution(args: argparse.Namespace):
 
     workers = check_workers(args.workers)
     if args.scheduler is None:
-        return workers, None
+        return args.workers if str(args.workers).strip().lower() == "auto" else workers, None
+    if str(args.workers).strip().lower() == "auto":
+        return 1, connect(args.scheduler, _scheduler_timeout(args))
     if workers > 1:
         raise InputError("workers: choose either --workers or --scheduler")
+    return workers, connect(args.scheduler, _scheduler_timeout(args))
+
+
+def _scheduler_timeout(args: argparse.Namespace) -> float:
     timeout = _number("scheduler-timeout", args.scheduler_timeout)
     if timeout <= 0:
         raise InputError(f"scheduler-timeout: must be > 0 s, got {args.scheduler_timeout!r}")
-    return workers, connect(args.scheduler, timeout)
+    return timeout
 
 
 def _recording_targets(args: argparse.Namespace) -> tuple[Path | None, Path | None]:
@@ -228,6 +242,7 @@ def machine_label() -> str:
 
 def cmd_study(args: argparse.Namespace) -> int:
     from engine.study import run_study
+    from engine.study_exec import check_workers
 
     from . import study_figures, study_report
 
@@ -244,8 +259,9 @@ def cmd_study(args: argparse.Namespace) -> int:
         if study_figures.have_matplotlib():
             figures = study_figures.write_figures(study, out / "figures")
         study.elapsed_s = time.perf_counter() - start
+        n_workers = check_workers(workers)
         workers_note = f"{client.scheduler.address} (Dask)" if client is not None else \
-            f"{workers} worker process(es)" if workers > 1 else "1 process"
+            f"{n_workers} worker process(es)" if n_workers > 1 else "1 process"
         study_report.write_study(study, out, figures, note, machine=f"{machine_label()}, {workers_note}")
     except KeyboardInterrupt:
         return _interrupted(store, len(spec.units()))
