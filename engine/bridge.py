@@ -269,6 +269,14 @@ class BridgeModel:
         """(n_nodes, n_free) nodal moments (N·m) per unit upward nodal force: ``moment_matrix @ K⁻¹``."""
         return self.moment_matrix @ self.static_flexibility
 
+    @cached_property
+    def dof_moment_flexibility(self) -> np.ndarray:
+        """(2·n_nodes, n_nodes) :attr:`moment_flexibility` transposed over all nodal DOFs (zero rows for
+        restrained DOFs): row d holds the nodal moments (N·m) of a unit upward force on DOF d."""
+        out = np.zeros((2 * self.n_nodes, self.n_nodes))
+        out[self.free_dofs] = self.moment_flexibility.T
+        return out
+
     def moment_influence(self, x: np.ndarray) -> np.ndarray:
         """Nodal bending moments (N·m) due to a unit **downward** force at each position.
 
@@ -299,15 +307,12 @@ def _moment_matrix(n_nodes: int, le: float, EI: float) -> np.ndarray:
     """(n_nodes, 2*n_nodes) nodal moments from all DOFs (element-end curvatures averaged)."""
     n_el = n_nodes - 1
     out = np.zeros((n_nodes, 2 * n_nodes))
-    count = np.zeros(n_nodes)
-    left = EI * hermite_curvature(0.0, le)
-    right = EI * hermite_curvature(1.0, le)
-    for e in range(n_el):
-        dofs = slice(2 * e, 2 * e + 4)
-        out[e, dofs] += left
-        out[e + 1, dofs] += right
-        count[e] += 1
-        count[e + 1] += 1
+    elements = np.arange(n_el)
+    dofs = 2 * elements[:, None] + np.arange(4)
+    np.add.at(out, (elements[:, None], dofs), EI * hermite_curvature(0.0, le))      # left end of each element
+    np.add.at(out, (elements[:, None] + 1, dofs), EI * hermite_curvature(1.0, le))  # right end
+    count = np.full(n_nodes, 2.0)
+    count[[0, -1]] = 1.0
     return out / count[:, None]
 
 
@@ -324,10 +329,10 @@ def build_bridge_model(bridge: Bridge) -> BridgeModel:
     n_dof = 2 * n_nodes
     K = np.zeros((n_dof, n_dof))
     M = np.zeros((n_dof, n_dof))
-    for e in range(n_el):
-        dofs = slice(2 * e, 2 * e + 4)
-        K[dofs, dofs] += ke
-        M[dofs, dofs] += me
+    dofs = 2 * np.arange(n_el)[:, None] + np.arange(4)                  # (n_el, 4) DOFs of each element
+    rows, cols = np.broadcast_arrays(dofs[:, :, None], dofs[:, None, :])
+    np.add.at(K, (rows, cols), ke)
+    np.add.at(M, (rows, cols), me)
     restrained = 2 * support_nodes
     free = np.setdiff1d(np.arange(n_dof), restrained)
     K = K[np.ix_(free, free)]

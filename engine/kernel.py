@@ -123,28 +123,66 @@ def shapes_under_axles(x_row, deck, element, shape, psi):
         shape[i, 1] = le * (xi - 2.0 * xi2 + xi3)
         shape[i, 2] = 3.0 * xi2 - 2.0 * xi3
         shape[i, 3] = le * (xi3 - xi2)
-        for d in range(4):
-            for mode in range(psi.shape[1]):
-                psi[i, mode] += shape[i, d] * dof_modes[2 * el + d, mode]
+        row = uint64(2 * el)             # unsigned: no negative-index check in the loop below
+        r0, r1, r2, r3 = dof_modes[row], dof_modes[row + uint64(1)], dof_modes[row + uint64(2)], dof_modes[row + uint64(3)]
+        s0, s1, s2, s3 = shape[i, 0], shape[i, 1], shape[i, 2], shape[i, 3]
+        for mode in range(psi.shape[1]):
+            psi[i, mode] = s0 * r0[mode] + s1 * r1[mode] + s2 * r2[mode] + s3 * r3[mode]
 
 
 @njit(cache=True, nogil=True, fastmath=FAST_MATH)
 def residual_lines(table, element, shape, out):
     """``out[i, node] = Σ_d N_i,d · table[dof_d, node]``: a residual influence line per axle (zero off the deck)."""
+    n_nodes = table.shape[1]
     for i in range(element.shape[0]):
-        for node in range(table.shape[1]):
-            out[i, node] = 0.0
-        if element[i] >= 0:
-            for d in range(4):
-                for node in range(table.shape[1]):
-                    out[i, node] += shape[i, d] * table[2 * element[i] + d, node]
+        line = out[i]
+        if element[i] < 0:
+            for node in range(n_nodes):
+                line[node] = 0.0
+            continue
+        row = uint64(2 * element[i])     # unsigned: no negative-index check in the loop below
+        r0, r1, r2, r3 = table[row], table[row + uint64(1)], table[row + uint64(2)], table[row + uint64(3)]
+        s0, s1, s2, s3 = shape[i, 0], shape[i, 1], shape[i, 2], shape[i, 3]
+        for node in range(n_nodes):
+            line[node] = s0 * r0[node] + s1 * r1[node] + s2 * r2[node] + s3 * r3[node]
+
+
+@njit(cache=True, nogil=True, fastmath=FAST_MATH)
+def static_moments(table, X, P, length, le, out):
+    """``out[t, node] = −Σ_i P_i Σ_d N_d(ξ_i) table[dof_d, node]``: nodal values of the static axle loads
+    ``P`` (N, downward) standing at positions ``X[t]`` (m); ``table`` (2·n_nodes, n_nodes) is the response
+    to unit upward nodal forces (:attr:`engine.bridge.BridgeModel.moment_flexibility`, expanded)."""
+    n_el = table.shape[0] // 2 - 1
+    n_nodes = table.shape[1]
+    for t in range(X.shape[0]):
+        line = out[t]
+        for node in range(n_nodes):
+            line[node] = 0.0
+        for i in range(X.shape[1]):
+            x = X[t, i]
+            if x < 0.0 or x > length:
+                continue
+            el = min(max(int(np.floor(x / le)), 0), n_el - 1)
+            xi = min(max(x / le - el, 0.0), 1.0)
+            xi2 = xi * xi
+            xi3 = xi2 * xi
+            w = -P[i]
+            s0, s1 = w * (1.0 - 3.0 * xi2 + 2.0 * xi3), w * le * (xi - 2.0 * xi2 + xi3)
+            s2, s3 = w * (3.0 * xi2 - 2.0 * xi3), w * le * (xi3 - xi2)
+            row = uint64(2 * el)
+            r0, r1, r2, r3 = table[row], table[row + uint64(1)], table[row + uint64(2)], table[row + uint64(3)]
+            for node in range(n_nodes):
+                line[node] += s0 * r0[node] + s1 * r1[node] + s2 * r2[node] + s3 * r3[node]
 
 
 @njit(cache=True, nogil=True)
-def _invert(A, out):
-    """``out = A⁻¹`` by Gauss–Jordan elimination without pivoting (``A`` has positive leading minors)."""
+def _invert(A, out, M):
+    """``out = A⁻¹`` by Gauss–Jordan elimination without pivoting (``A`` has positive leading minors);
+    ``M`` is scratch of A's shape."""
     k = A.shape[0]
-    M = A.copy()
+    for i in range(k):
+        for j in range(k):
+            M[i, j] = A[i, j]
     for i in range(k):
         for j in range(k):
             out[i, j] = 1.0 if i == j else 0.0
@@ -217,10 +255,11 @@ def step_geometry(x_next, scheme, deck, axles, g):
             G[i, j] = s
             r = 0.0
             if has_residual and element[i] >= 0 and element[j] >= 0:
+                ri, rj = uint64(2 * element[i]), uint64(2 * element[j])
                 for d in range(4):
-                    for e in range(4):
-                        r += (shape[i, d] * residual_flexibility[2 * element[i] + d, 2 * element[j] + e]
-                              * shape[j, e])
+                    row = residual_flexibility[ri + uint64(d)]
+                    r += shape[i, d] * (row[rj] * shape[j, 0] + row[rj + uint64(1)] * shape[j, 1]
+                                        + row[rj + uint64(2)] * shape[j, 2] + row[rj + uint64(3)] * shape[j, 3])
             R[i, j] = r
     if dof.shape[0] > 0:
         for i in range(n_axles):
@@ -229,8 +268,8 @@ def step_geometry(x_next, scheme, deck, axles, g):
                 A[i, j] = (1.0 if i == j else 0.0) + h[i] * (G[i, j] + V[i, j]) + kt[i] * R[i, j]
                 B1[i, j] = (1.0 if i == j else 0.0) + kt[i] * R[i, j]
                 vehicle_static[i] += (h[i] * G[i, j] + kt[i] * R[i, j]) * P[j]
-        _invert(A, A_inv)
-        _invert(B1, B1_inv)
+        _invert(A, A_inv, G)              # G (no longer needed) is the scratch
+        _invert(B1, B1_inv, G)
 
 
 SMALL_BATCH = 8   # below this many profiles a small matrix product runs its sum innermost, else its profiles
@@ -304,13 +343,14 @@ def coupled_step(p0, p1, t, coupled, scheme, deck, axles, path, heights, slopes,
     # road heights and forces under the tyres at t+1; the loads kept at the start position, on (P + q⁰)
     if dynamic:
         for i in range(n_axles):
-            j = road_index[t + 1, i]
+            j = uint64(road_index[t + 1, i])  # unsigned: no negative-index check in the profile loop
+            h0, h1, s0, s1 = heights[j], heights[j + uint64(1)], slopes[j], slopes[j + uint64(1)]
             wgt = road_weight[t + 1, i]
             k_t, c_v = kt[i], ct[i] * speed
             for p in range(p0, p1):
-                r = heights[j, p] + (heights[j + 1, p] - heights[j, p]) * wgt
+                r = h0[p] + (h1[p] - h0[p]) * wgt
                 r1[i, p] = r
-                q1[i, p] = k_t * r + c_v * (slopes[j, p] + (slopes[j + 1, p] - slopes[j, p]) * wgt)
+                q1[i, p] = k_t * r + c_v * (s0[p] + (s1[p] - s0[p]) * wgt)
     for i in range(n_axles):
         static = P[i]
         for p in range(p0, p1):
@@ -343,7 +383,7 @@ def coupled_step(p0, p1, t, coupled, scheme, deck, axles, path, heights, slopes,
 
         # 3. the θ-point tyre forces F = P + ΔF: A ΔF = b
         for i in range(n_axles):
-            d = dof[i]
+            d = uint64(dof[i])
             static, h_i, c_i = vehicle_static[i], h[i], ct[i]     # H G P + K_t R P
             for p in range(p0, p1):
                 b[i, p] = (w0 * q0[i, p] + w1 * q1[i, p] + h_i * (proj_x[i, p] - xf[d, p])
@@ -405,7 +445,7 @@ def coupled_step(p0, p1, t, coupled, scheme, deck, axles, path, heights, slopes,
                 w_deck[i, p] = 0.0
                 rate[i, p] = 0.0
     for i in range(n_axles):
-        d = dof[i]
+        d = uint64(dof[i])
         static, k_t, c_t = P[i], kt[i], ct[i]
         for p in range(p0, p1):
             F1[i, p] = (static + q1[i, p] + k_t * (w_deck[i, p] - new_vehicle[0, d, p])
@@ -433,7 +473,7 @@ def coupled_step(p0, p1, t, coupled, scheme, deck, axles, path, heights, slopes,
                     if on[i, p] == 0.0:
                         F1[i, p] = free[i, p] + k_t * _residual_here(R, F1, on, i, p)
     for i in range(n_axles):
-        d = dof[i]
+        d = uint64(dof[i])
         static = P[i] / kt[i]
         for p in range(p0, p1):
             delta[i, p] = static + r1[i, p] + w_deck[i, p] - new_vehicle[0, d, p]

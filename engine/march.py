@@ -263,9 +263,36 @@ def _residual_step(lines, theta_forces, start_loads, coef, state, lines0, total,
         coef[16], coef[17], coef[18]
     n, n_axles, n_p = theta_forces.shape
     n_nodes = lines.shape[2]
-    load = np.empty(n_p)
+    small = n_p < kernel.SMALL_BATCH          # one or a few profiles: the node loop innermost
+    load = np.empty(n_nodes if small else n_p)
     n_p = uint64(n_p)
     for t in range(n):
+        if small:
+            for p in range(n_p):
+                for node in range(n_nodes):
+                    load[node] = 0.0
+                for i in range(n_axles):
+                    f, L = theta_forces[t, i, p], start_loads[t, i, p]
+                    for node in range(n_nodes):
+                        end = lines[t, i, node]
+                        load[node] -= end * f + w0 * (lines0[i, node] - end) * L
+                for node in range(n_nodes):
+                    u, v, a = state[0, node, p], state[1, node, p], state[2, node, p]
+                    x = k1 * (load[node] + tau * (c0 * u + c1 * v + c2 * a))
+                    u1 = l0 * x + a00 * u + a01 * v + a02 * a
+                    state[1, node, p] = l1 * x + a10 * u + a11 * v + a12 * a
+                    state[2, node, p] = l2 * x + a20 * u + a21 * v + a22 * a
+                    state[0, node, p] = u1
+                    if reduce:
+                        value = total[node, t, p] + u1
+                        high[node, p] = max(high[node, p], value)
+                        low[node, p] = min(low[node, p], value)
+                    else:
+                        total[node, t, p] += u1
+            for i in range(n_axles):
+                for node in range(n_nodes):
+                    lines0[i, node] = lines[t, i, node]
+            continue
         for node in range(n_nodes):
             for p in range(n_p):
                 load[p] = 0.0

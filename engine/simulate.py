@@ -31,6 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import kernel
 from .approach import entry_state
 from .bridge import BridgeModel
 from .errors import check_finite_result, check_non_negative, check_positive
@@ -120,15 +121,15 @@ def path_extent(bridge_length: float, vehicle: Vehicle, speed: float, approach: 
 
 
 def static_moment_history(model: BridgeModel, vehicle: Vehicle, X: np.ndarray) -> np.ndarray:
-    """Nodal moments (N·m) of the static axle loads at axle positions ``X`` (n_t, n_axles) → (n_t, n_nodes)."""
-    n_t, n_axles = X.shape
-    out = np.zeros((n_t, model.n_nodes))
-    rows = np.nonzero(np.any((X >= 0.0) & (X <= model.length), axis=1))[0]   # loaded steps only
-    index, values = model.load_vectors(X[rows])                  # (n_rows, n_axles, 4)
-    weights = values * vehicle.static_loads[None, :, None]
-    flat = (np.arange(len(rows))[:, None, None] * model.n_free + index).reshape(-1)
-    loads = np.bincount(flat, weights.reshape(-1), minlength=len(rows) * model.n_free).reshape(len(rows), -1)
-    out[rows] = -(loads @ model.moment_flexibility.T)
+    """Nodal moments (N·m) of the static axle loads at axle positions ``X`` (n_t, n_axles) → (n_t, n_nodes).
+
+    ``K_b y = f`` for each position: the exact static moment influence line of every axle (``K⁻¹``),
+    weighted by its static load.
+    """
+    X = np.ascontiguousarray(X, dtype=float)
+    out = np.empty((X.shape[0], model.n_nodes))
+    kernel.static_moments(model.dof_moment_flexibility, X, vehicle.static_loads.astype(float), float(model.length),
+                          float(model.bridge.element_length), out)
     return out
 
 

@@ -1,9 +1,10 @@
 """``vbi bench``: wall-clock figures of whole jobs (model, road, integration, factors).
 
-Case of the issue: ``continuous-2x15`` crossed by the ``5-axle`` truck at 100 km/h,
-class B road, 100 m approach, Δt = 0.002 s, Wilson-θ — once for one profile
-(keeping full time histories, as ``vbi run`` does) and once for 100 profiles at
-once (reduced on the fly to factors).
+The case: ``continuous-2x15`` crossed by the ``5-axle`` truck at 100 km/h, class B road, 100 m
+approach, Δt = 0.002 s, Wilson-θ — one profile keeping full time histories (as ``vbi run`` does),
+with the default modes and with all modes, and 100 profiles at once reduced on the fly to
+factors. ``--startup`` also times whole ``vbi run`` processes, with an empty compile cache (the
+first run after installing: numba compiles the kernel) and with a warm one.
 """
 
 from __future__ import annotations
@@ -38,41 +39,82 @@ def _time(job, repeat: int) -> dict:
     return {"median_s": statistics.median(times), "min_s": min(times), "repeat": repeat}
 
 
-def run_benchmarks(repeat: int = 7) -> dict:
+def run_benchmarks(repeat: int = 7, startup: bool = False) -> dict:
     """Run every benchmark case; returns a JSON-ready dict."""
+    import dataclasses
+
     from engine.presets import load_bridge, load_vehicle
     from engine.scenario import KMH, RoadSpec, Scenario, run_scenario
+    from engine.warmup import warm_up
 
+    warm_up()
     scenario = Scenario(bridge=load_bridge(BENCH_CASE["bridge"]), vehicle=load_vehicle(BENCH_CASE["vehicle"]),
                         speed=BENCH_CASE["speed_kmh"] * KMH, road=RoadSpec(roughness="B", seed=1),
                         approach=BENCH_CASE["approach_m"], dt=BENCH_CASE["dt_s"])
+    every_mode = dataclasses.replace(scenario, modes="all")
     single = _time(lambda: run_scenario(scenario, 1, histories=True), repeat)
+    single_all = _time(lambda: run_scenario(every_mode, 1, histories=True), repeat)
     batch = _time(lambda: run_scenario(scenario, 100, histories=False), max(1, repeat // 2))
-    n_steps = run_scenario(scenario, 1).result.n_steps
-    return {
+    run = run_scenario(scenario, 1)
+    results = {
         "machine": {"cores": os.cpu_count(), "cpu": _cpu_name(), "python": platform.python_version()},
-        "case": BENCH_CASE | {"n_steps": n_steps},
-        "crossing_1_profile": single | {"target_s": 0.030},
-        "crossing_100_profiles": batch | {"target_s": 0.5,
-                                          "simulations_per_s": 100 / batch["median_s"]},
+        "case": BENCH_CASE | {"n_steps": run.result.n_steps, "modes_default": run.result.n_modes,
+                              "modes_all": run.model.n_free},
+        "crossing_1_profile": single | {"target_s": 0.010},
+        "crossing_1_profile_all_modes": single_all | {"target_s": 0.015},
+        "crossing_100_profiles": batch | {"target_s": 0.5, "simulations_per_s": 100 / batch["median_s"]},
     }
+    if startup:
+        results["startup"] = process_startup(max(1, min(repeat, 3)))
+    return results
+
+
+def process_startup(repeat: int = 3) -> dict:
+    """Wall time (s) of whole ``vbi run`` processes (default case): with an empty numba cache folder
+    (everything compiled, as after a fresh install) and with the warm cache."""
+    import subprocess
+    import sys
+    import tempfile
+
+    command = [sys.executable, "-m", "explorer.cli", "run", "--json"]
+
+    def once(env: dict | None) -> float:
+        start = time.perf_counter()
+        subprocess.run(command, env=env, check=True, capture_output=True)
+        return time.perf_counter() - start
+
+    cold = []
+    for _ in range(repeat):
+        with tempfile.TemporaryDirectory(prefix="vbi-bench-cache-") as folder:
+            cold.append(once(os.environ | {"NUMBA_CACHE_DIR": folder}))
+    warm = [once(None) for _ in range(repeat)]
+    return {"cold_cache_s": statistics.median(cold), "cold_target_s": 20.0,
+            "warm_cache_s": statistics.median(warm), "warm_target_s": 1.0, "repeat": repeat}
 
 
 def format_text(results: dict) -> str:
     m, c = results["machine"], results["case"]
-    one, hundred = results["crossing_1_profile"], results["crossing_100_profiles"]
-    return "\n".join([
+    one, every, hundred = results["crossing_1_profile"], results["crossing_1_profile_all_modes"], \
+        results["crossing_100_profiles"]
+    lines = [
         f"machine: {m['cores']} cores, {m['cpu']}, Python {m['python']}",
         f"case: {c['bridge']} + {c['vehicle']} at {c['speed_kmh']:g} km/h, class {c['roughness']}, "
         f"{c['approach_m']:g} m approach, dt {c['dt_s']:g} s, {c['n_steps']} steps",
-        f"  1 profile (full histories):   median {one['median_s'] * 1e3:7.1f} ms  (min {one['min_s'] * 1e3:.1f} ms, "
-        f"target <= {one['target_s'] * 1e3:.0f} ms)",
-        f"  100 profiles (factors only):  median {hundred['median_s'] * 1e3:7.1f} ms  (min {hundred['min_s'] * 1e3:.1f} ms, "
+        f"  1 profile, full histories, {c['modes_default']} modes + static correction (default):"
+        f"  median {one['median_s'] * 1e3:6.1f} ms  (min {one['min_s'] * 1e3:.1f} ms, target <= {one['target_s'] * 1e3:.0f} ms)",
+        f"  1 profile, full histories, all {c['modes_all']} modes:"
+        f"  median {every['median_s'] * 1e3:6.1f} ms  (min {every['min_s'] * 1e3:.1f} ms, target <= {every['target_s'] * 1e3:.0f} ms)",
+        f"  100 profiles, factors only:  median {hundred['median_s'] * 1e3:7.1f} ms  (min {hundred['min_s'] * 1e3:.1f} ms, "
         f"target <= {hundred['target_s'] * 1e3:.0f} ms, {hundred['simulations_per_s']:.0f} crossings/s)",
-    ])
+    ]
+    if "startup" in results:
+        st = results["startup"]
+        lines.append(f"  whole `vbi run` process: cold compile cache {st['cold_cache_s']:.1f} s (target <= "
+                     f"{st['cold_target_s']:.0f} s), warm {st['warm_cache_s']:.2f} s (target <= {st['warm_target_s']:.0f} s)")
+    return "\n".join(lines)
 
 
-def run_study_benchmark(workers: str = "1", profiles: str | None = None, speeds: str | None = None) -> dict:
+def run_study_benchmark(workers: str = "auto", profiles: str | None = None, speeds: str | None = None) -> dict:
     """Wall time of the whole paper study (``vbi study --paper``: units, report, CSV, JSON, figures).
 
     Runs in a temporary folder that is deleted afterwards; ``profiles``/``speeds`` reduce the
@@ -95,7 +137,7 @@ def run_study_benchmark(workers: str = "1", profiles: str | None = None, speeds:
     folder = tempfile.mkdtemp(prefix="vbi-bench-study-")
     try:
         start = time.perf_counter()
-        study = run_study(spec, workers=n_workers, store=Path(folder) / "units", progress=False)
+        study = run_study(spec, workers=workers, store=Path(folder) / "units", progress=False)
         compute_s = time.perf_counter() - start
         figures = study_figures.write_figures(study, Path(folder) / "figures") if study_figures.have_matplotlib() else None
         study.elapsed_s = time.perf_counter() - start
@@ -110,7 +152,7 @@ def run_study_benchmark(workers: str = "1", profiles: str | None = None, speeds:
                   "n_simulations": spec.n_simulations, "workers": n_workers, "figures": figures is not None},
         "compute_s": compute_s,
         "total_s": total_s,
-        "target_s": 30.0,
+        "target_s": 10.0,
         "simulations_per_s": spec.n_simulations / compute_s,
     }
 

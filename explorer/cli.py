@@ -107,11 +107,13 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--json", action="store_true", help="print one JSON object")
     bench.add_argument("--repeat", default="7", help="repetitions per case, median reported (default %(default)s)")
     bench.add_argument("--study", action="store_true", help="time the whole paper study instead (vbi study --paper)")
-    bench.add_argument("--workers", default="1", help="with --study: local worker processes (default %(default)s)")
+    bench.add_argument("--workers", default="auto", help="with --study: local worker processes (default %(default)s: the cores)")
     bench.add_argument("--profiles", help="with --study: profiles per speed (default: the paper's 100)")
     bench.add_argument("--speeds", help="with --study: START:STOP:STEP km/h (default: the paper's 10:120:1.08)")
     bench.add_argument("--explorer", action="store_true",
                        help="also time the explorer: control change to new run, frame rate with 5 clients")
+    bench.add_argument("--startup", action="store_true",
+                       help="also time whole `vbi run` processes with a cold and a warm compile cache")
 
     explore = sub.add_parser("explore", help="interactive 3D explorer in the browser (viser)")
     explore.add_argument("--host", default="127.0.0.1", help="address to bind (default %(default)s)")
@@ -229,7 +231,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     repeat = _int("repeat", args.repeat)
     if repeat < 1:
         raise InputError(f"repeat: must be >= 1, got {args.repeat!r}")
-    results = bench.run_benchmarks(repeat)
+    results = bench.run_benchmarks(repeat, startup=args.startup)
     text = bench.format_text(results)
     if args.explorer:
         from . import bench_explorer
