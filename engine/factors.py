@@ -1,4 +1,4 @@
-"""Static response and dynamic amplification factors (SPEC §5).
+"""Static response and dynamic amplification factors (docs/model.md §5).
 
 Definitions (moments sagging positive; hogging factors use magnitudes of
 negative moments):
@@ -130,7 +130,7 @@ def factor_names(model: BridgeModel) -> list[str]:
 
 def factor_values(model: BridgeModel, moment_max: np.ndarray, moment_min: np.ndarray,
                   static: StaticEnvelope) -> dict[str, np.ndarray]:
-    """Every factor of SPEC §5 (name → (n_p,), dimensionless), in :func:`factor_names` order.
+    """Every factor of docs/model.md §5 (name → (n_p,), dimensionless), in :func:`factor_names` order.
 
     ``moment_max`` / ``moment_min``: (n_p, n_nodes) largest / smallest total moment at each
     node over the crossing (N·m, sagging positive).
@@ -155,7 +155,7 @@ def factor_values(model: BridgeModel, moment_max: np.ndarray, moment_min: np.nda
 
 
 def amplification_factors(model: BridgeModel, envelope: Envelope, static: StaticEnvelope) -> Factors:
-    """Every factor of SPEC §5 from the dynamic :class:`Envelope` and the :class:`StaticEnvelope`."""
+    """Every factor of docs/model.md §5 from the dynamic :class:`Envelope` and the :class:`StaticEnvelope`."""
     x = model.x_nodes
     m_max, m_min = envelope.moment_max, envelope.moment_min        # (n_p, n_nodes)
     values = factor_values(model, m_max, m_min, static)

@@ -9,7 +9,7 @@ Both Wilson-θ and Newmark's average acceleration rule advance the state
 
 An :class:`Integrator` stores exactly those coefficients, so every solver of
 the engine (dense, modal, batched) runs the same scheme. ``K`` and ``C`` are
-evaluated at the end of the step *(choice of SPEC §4)*.
+evaluated at the end of the step *(choice, docs/model.md §4)*.
 """
 
 from __future__ import annotations

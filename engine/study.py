@@ -3,7 +3,7 @@
 :func:`sweep` runs one (bridge, vehicle, road class) over a list of speeds with
 ``n_profiles`` profiles that depend only on ``(seed, profile index)``, so profile
 ``k`` is the same road at every speed and in every batch. :class:`SweepResult`
-holds every factor of SPEC §5 per speed and profile, with their means, standard
+holds every factor of docs/model.md §5 per speed and profile, with their means, standard
 deviations and critical speeds. :func:`run_study` runs a :class:`StudySpec`
 (lists of bridges, vehicles, classes) — :func:`paper_study` is the published one.
 
@@ -490,7 +490,7 @@ class StudySpec:
 
 
 def paper_study(n_profiles: int = 100, speeds_kmh=PAPER_SPEEDS, seed: int = 1) -> StudySpec:
-    """The published study (SPEC §6): both preset bridges and trucks, classes A and B."""
+    """The published study (docs/model.md §6): both preset bridges and trucks, classes A and B."""
     return StudySpec(bridges=PAPER_BRIDGES, vehicles=PAPER_VEHICLES, classes=PAPER_CLASSES,
                      speeds_kmh=_speeds(speeds_kmh), n_profiles=n_profiles, seed=seed, name="paper")
 

@@ -65,7 +65,7 @@ def add_parsers(sub, scenario_options, solver_options) -> None:
 
     study = sub.add_parser("study", help="a whole study: bridges x vehicles x classes x speeds x profiles")
     which = study.add_mutually_exclusive_group()
-    which.add_argument("--paper", action="store_true", help="the published study (SPEC §6)")
+    which.add_argument("--paper", action="store_true", help="the published study (docs/model.md §6)")
     which.add_argument("--config", help="a study TOML file (bridges, vehicles, classes, speeds, profiles, ...)")
     study.add_argument("--out", help="folder for the report, tables, figures and resume store (required)")
     study.add_argument("--speeds", help="override the speeds: START:STOP:STEP in km/h")

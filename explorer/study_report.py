@@ -204,7 +204,7 @@ def study_markdown(study: StudyResult, figures: list[str] | None, figures_note: 
         "",
         f"Settings: ISO 8608 profiles of seed {spec.seed} (profile k depends only on the seed and k; the same "
         f"profiles at every speed), {spec.approach:g} m approach, Δt = {spec.dt:g} s, {scheme}. Factors as in "
-        "SPEC §5; mean and sample standard deviation (n − 1) over the profiles. The *critical speed* of a "
+        "docs/model.md §5; mean and sample standard deviation (n − 1) over the profiles. The *critical speed* of a "
         "factor is the speed of its highest mean; the std is the one at that speed.",
     ]
     for bridge, title, names in _table_groups(study):

@@ -46,7 +46,7 @@ def test_static_envelope_of_a_truck_is_exhaustive():
     assert static.moment_max[node] >= fe_total.max() * (1 - 1e-9)
     assert static.moment_max[node] == pytest.approx(fe_total.max(), rel=1e-5)
     # closed form: heavy axle at mid-span, 190 kN·7.5/2 + 90 kN·(15 - 12)/2 = 847.5 kN·m; the FE moment
-    # recovery (element-end curvature, SPEC §1) is exact for loads on nodes and within 0.2 % otherwise
+    # recovery (element-end curvature, docs/model.md §1) is exact for loads on nodes and within 0.2 % otherwise
     assert static.moment_max[node] == pytest.approx(847.5e3, rel=2e-3)
     on_nodes = truck.static_loads[1] * 7.5 / 2 + truck.static_loads[0] * 1.5
     x_axles = np.array([[12.0, 7.5]])

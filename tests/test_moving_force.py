@@ -151,7 +151,7 @@ def _sprung_mass_series(t, v, m, k, c, n_modes=9):
 
     q̈_n + ω_n² q_n = −(2/(μL)) F φ_n(vt),   m ÿ = F − m g,
     F = m g + k (w_v − y) + c (ẇ_v − ẏ)  (compression positive, smooth road, w_v = Σ q_n φ_n(vt),
-    ẇ_v = Σ q̇_n φ_n(vt), i.e. without the convective v·w' term, as in SPEC §4 / the paper).
+    ẇ_v = Σ q̇_n φ_n(vt), i.e. without the convective v·w' term, as in docs/model.md §4 / the paper).
     Returns mid-span deflection, mass displacement and contact force at times t.
     """
     from scipy.integrate import solve_ivp

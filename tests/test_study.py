@@ -63,7 +63,7 @@ def _section_and_full_length(names):
 def test_crawl_moving_force_gives_section_factors_1_and_full_length_factors_their_closed_form():
     """At 1 km/h on a smooth road the crossing is quasi-static.
 
-    Section factors (DAF, SDAF_i, HDAF) are then 1. The full-length factors (SPEC §5) divide the
+    Section factors (DAF, SDAF_i, HDAF) are then 1. The full-length factors (docs/model.md §5) divide the
     maximum over a region by the static maximum *at the section*, so for a crawl they are a ratio
     of static maxima, not 1. For one force P on two equal spans L (three-moment equation), the
     moment under the load at a = uL in span 1 is P·L·[u(1 − u) − u²(1 − u²)/4]; at mid-span it

@@ -1,4 +1,4 @@
-"""Tests of engine.vehicle: matrices and frequencies from the SPEC tables, static loads,
+"""Tests of engine.vehicle: matrices and frequencies from the tables of docs/model.md §2, static loads,
 the contact-force output, and momentum balance of the vehicle in coupled runs."""
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from engine.road import bump_profile, smooth_profile
 from engine.simulate import path_extent, simulate
 from engine.vehicle import GRAVITY, sprung_mass
 
-# SPEC §2 tables ------------------------------------------------------------
+# docs/model.md §2 tables ------------------------------------------------------------
 TWO_AXLE = dict(ms=26750.0, Is=154320.0, mu=(700.0, 1100.0), ks=(4e5, 10e5), cs=(10e3, 20e3),
                 kt=(1.75e6, 3.5e6), ct=(3e3, 5e3), P=(90e3, 190e3), spacing=4.5, x_cg=3.07)
 TRUCK = dict(ms=25200.0, Is=86410.0, mu=(700.0, 1100.0), ks=(4e5, 10e5), cs=(10e3, 20e3),
@@ -130,7 +130,7 @@ def test_static_loads_and_geometry_match_spec():
 @pytest.mark.parametrize("spec, offsets", [(TWO_AXLE, (0.0, 4.5)), (TRUCK, TRUCK["offsets"]),
                                            (TRAILER, TRAILER["offsets"])])
 def test_centre_of_gravity_follows_static_load_split(spec, offsets):
-    """SPEC's x_cg choice: body load at each axle = P_i − m_ui·g; lever rule gives x_cg (±0.01 m)."""
+    """The model's x_cg choice (docs/model.md §2): body load at each axle = P_i − m_ui·g; lever rule gives x_cg (±0.01 m)."""
     body_loads = np.array(spec["P"]) - GRAVITY * np.array(spec["mu"])
     x_cg = np.sum(body_loads * np.array(offsets)) / body_loads.sum()
     assert x_cg == pytest.approx(spec["x_cg"], abs=0.01)
