@@ -204,9 +204,12 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     from . import report
 
+    from engine.warmup import warm_up
+
     scenario = _scenario(args)
     out = _check_out(args.out)
     rrd = _check_rrd(args.rrd)
+    warm_up()          # load the compiled kernel (compile it, the first time) before the job's clock starts
     run = run_scenario(scenario)
     data = report.run_dict(run)
     if out is not None:

@@ -157,6 +157,8 @@ def history_columns(run) -> dict[str, np.ndarray]:
         columns[f"axle{i + 1}_x_m"] = r.axle_positions[:, i]
         columns[f"axle{i + 1}_road_m"] = r.road_heights[0, :, i]
         columns[f"axle{i + 1}_contact_N"] = r.contact_forces[0, :, i]
+        columns[f"axle{i + 1}_in_contact"] = r.in_contact[0, :, i].astype(float)
+        columns[f"axle{i + 1}_compression_m"] = r.compression[0, :, i]
     for d in range(r.vehicle_displacements.shape[2]):
         columns[f"vehicle_dof{d + 1}"] = r.vehicle_displacements[0, :, d]
     for j, x in enumerate(r.x_nodes):
@@ -181,7 +183,8 @@ def write_histories(run, path: Path) -> None:
                     x_nodes=r.x_nodes, moments=r.moments[0], static_moments=r.static_moments,
                     deflection=r.deflection[0], contact_forces=r.contact_forces[0],
                     static_loads=r.static_loads, vehicle_displacements=r.vehicle_displacements[0],
-                    road_heights=r.road_heights[0], speed=r.speed, dt=r.dt,
+                    road_heights=r.road_heights[0], in_contact=r.in_contact[0], compression=r.compression[0],
+                    speed=r.speed, dt=r.dt,
                 )
             else:
                 columns = history_columns(run)
