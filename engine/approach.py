@@ -73,7 +73,7 @@ def entry_state(tables: VehicleTables, speed: float, road: RoadProfile, X: np.nd
     return w_heights @ heights[0][lo:hi] + w_slopes @ heights[1][lo:hi]
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True)
 def _accumulate_weights(gamma, w0, w1, idx, t, kt, ct_v, w_heights, w_slopes):
     """Weights of the road's grid heights and slopes in the entry state.
 

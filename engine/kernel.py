@@ -42,6 +42,10 @@ loses the axle's load and the axle feels ``−P``, its weight) and its spring an
 step. A profile's step is repeated until its contact set is the one its own forces and gaps
 give, at most :data:`MAX_CONTACT_ITERATIONS` times (a step that does not settle is counted).
 
+Only :func:`advance` (and the reducers' residual step) release the interpreter lock: a thread
+that runs compiled code must win the lock back on return, so short calls keep it (the explorer
+streams scenes from other threads meanwhile).
+
 Arrays hold the profile index last and contiguous and every inner loop runs over profiles, so
 a batch of profiles is computed in SIMD lanes. Tuples of arrays are unpacked once per call and
 there are no slice assignments: in numba both cost far more than the arithmetic of a step.
@@ -97,7 +101,7 @@ Work = namedtuple("Work", "xs zb proj_x proj_z b F xf zv F1 delta r1 q1 w_deck l
 profile with a tyre out of contact; ``column`` (n_axles,) for the small systems solved one by one."""
 
 
-@njit(cache=True, nogil=True, fastmath=FAST_MATH)
+@njit(cache=True, fastmath=FAST_MATH)
 def shapes_under_axles(x_row, deck, element, shape, psi):
     """Element, Hermite values N(ξ) and kept-mode shapes ψ = Φᵀ N under every axle at ``x_row`` (m).
 
@@ -130,7 +134,7 @@ def shapes_under_axles(x_row, deck, element, shape, psi):
             psi[i, mode] = s0 * r0[mode] + s1 * r1[mode] + s2 * r2[mode] + s3 * r3[mode]
 
 
-@njit(cache=True, nogil=True, fastmath=FAST_MATH)
+@njit(cache=True, fastmath=FAST_MATH)
 def residual_lines(table, element, shape, out):
     """``out[i, node] = Σ_d N_i,d · table[dof_d, node]``: a residual influence line per axle (zero off the deck)."""
     n_nodes = table.shape[1]
@@ -147,7 +151,7 @@ def residual_lines(table, element, shape, out):
             line[node] = s0 * r0[node] + s1 * r1[node] + s2 * r2[node] + s3 * r3[node]
 
 
-@njit(cache=True, nogil=True, fastmath=FAST_MATH)
+@njit(cache=True, fastmath=FAST_MATH)
 def static_moments(table, X, P, length, le, out):
     """``out[t, node] = −Σ_i P_i Σ_d N_d(ξ_i) table[dof_d, node]``: nodal values of the static axle loads
     ``P`` (N, downward) standing at positions ``X[t]`` (m); ``table`` (2·n_nodes, n_nodes) is the response
@@ -175,7 +179,7 @@ def static_moments(table, X, P, length, le, out):
                 line[node] += s0 * r0[node] + s1 * r1[node] + s2 * r2[node] + s3 * r3[node]
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True)
 def _invert(A, out, M):
     """``out = A⁻¹`` by Gauss–Jordan elimination without pivoting (``A`` has positive leading minors);
     ``M`` is scratch of A's shape."""
@@ -199,7 +203,7 @@ def _invert(A, out, M):
                     out[row, j] -= f * out[col, j]
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True)
 def _solve_in_contact(A, b, on, out):
     """``A_SS F_S = b_S`` over the tyres in contact (``on`` 1.0) and ``F = 0`` for the others, into ``out``.
 
@@ -227,7 +231,7 @@ def _solve_in_contact(A, b, on, out):
         out[row] = s / M[row, row]
 
 
-@njit(cache=True, nogil=True, fastmath=FAST_MATH)
+@njit(cache=True, fastmath=FAST_MATH)
 def step_geometry(x_next, scheme, deck, axles, g):
     """The step's geometry shared by all profiles, into ``g`` (:data:`Geometry`).
 
@@ -275,7 +279,7 @@ def step_geometry(x_next, scheme, deck, axles, g):
 SMALL_BATCH = 8   # below this many profiles a small matrix product runs its sum innermost, else its profiles
 
 
-@njit(cache=True, nogil=True, fastmath=FAST_MATH)
+@njit(cache=True, fastmath=FAST_MATH)
 def product(A, X, Y, p0, p1, accumulate):
     """``Y[:, p] (+)= A @ X[:, p]`` for profiles ``p0 .. p1-1`` (``A`` (n, k), ``X`` (k, n_p), ``Y`` (n, n_p)).
 
@@ -304,7 +308,7 @@ def product(A, X, Y, p0, p1, accumulate):
                         Y[i, p] += a * X[j, p]
 
 
-@njit(cache=True, nogil=True, fastmath=FAST_MATH)
+@njit(cache=True, fastmath=FAST_MATH)
 def coupled_step(p0, p1, t, coupled, scheme, deck, axles, path, heights, slopes, state, new_bridge, new_vehicle,
                  g, w):
     """The step t → t+1 of the module docstring for profiles ``p0 .. p1-1``, each with its contact set.
@@ -479,7 +483,7 @@ def coupled_step(p0, p1, t, coupled, scheme, deck, axles, path, heights, slopes,
             delta[i, p] = static + r1[i, p] + w_deck[i, p] - new_vehicle[0, d, p]
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True)
 def _residual_here(R, F1, on, i, p):
     """``−Σ_j R_ij F'_j`` over the tyres in contact: the residual deck displacement under tyre ``i`` (m)."""
     s = 0.0
@@ -488,7 +492,7 @@ def _residual_here(R, F1, on, i, p):
     return s
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True)
 def _settle_contact(p, t, coupled, scheme, deck, axles, path, heights, slopes, state, new_bridge, new_vehicle,
                     g, w):
     """Repeat profile ``p``'s step until its contact set is the one its end-of-step forces and gaps give

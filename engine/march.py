@@ -179,7 +179,7 @@ def march(c: Crossing, reducer, contact: str = "bilateral", entry: np.ndarray | 
     return out.unsettled.copy()
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True)
 def _start(t, deck, axles, path, heights, slopes, state, psi):
     """Shapes under the axles (into ``psi``) and road forces (into ``state.q``) at the starting step ``t``."""
     element = np.zeros(psi.shape[0], dtype=np.int64)
@@ -436,7 +436,7 @@ class MomentEnvelope:
         return self._contact_low.T
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True)
 def _extremes(values, high, low):
     """``high``/``low`` (n_nodes, n_p) ← the max/min over the block's steps of ``values`` (n_nodes, n, n_p)."""
     n_nodes, n, n_p = values.shape

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 from .bridge import Bridge, BridgeModel, build_bridge_model
 from .errors import InputError, check_non_negative, check_positive
@@ -98,9 +99,6 @@ def build_road(scenario: Scenario, model: BridgeModel, n_profiles: int = 1, firs
     """Road profiles covering the vehicle's whole path (m, upward positive)."""
     x_start, x_end = path_extent(model.length, scenario.vehicle, scenario.speed, scenario.approach, scenario.dt)
     spec = scenario.road
-    if spec.kind == "iso8608":
-        return iso8608_profiles(spec.roughness, x_start, x_end, n_profiles=n_profiles, seed=spec.seed,
-                                first_index=first_index)
     if spec.kind == "file":
         profile = load_profile_csv(spec.path)
         if profile.x[0] > x_start + 1e-9 or profile.x[-1] < x_end - 1e-9:
@@ -109,8 +107,16 @@ def build_road(scenario: Scenario, model: BridgeModel, n_profiles: int = 1, firs
                 f"path needs x = {x_start:g}..{x_end:g} m (x = 0 at the bridge's left end)"
             )
         return profile
+    return _generated_road(spec, (x_start, x_end), n_profiles, first_index)
+
+
+def _generated_road(spec: RoadSpec, extent: tuple[float, float], n_profiles: int, first_index: int) -> RoadProfile:
+    """Random or deterministic road ``spec`` over ``extent`` = (x_start, x_end) m."""
+    if spec.kind == "iso8608":
+        return iso8608_profiles(spec.roughness, *extent, n_profiles=n_profiles, seed=spec.seed,
+                                first_index=first_index)
     shape = bump_profile if spec.kind == "bump" else ramp_profile
-    return shape(spec.height, spec.length, x_start, x_end, position=spec.position)
+    return shape(spec.height, spec.length, *extent, position=spec.position)
 
 
 @dataclass
@@ -128,16 +134,23 @@ class ScenarioRun:
 
 
 def run_scenario(scenario: Scenario, n_profiles: int = 1, histories: bool = True,
-                 first_profile: int = 0) -> ScenarioRun:
+                 first_profile: int = 0, reuse: bool = False) -> ScenarioRun:
     """Build the model and road, integrate, and reduce to factors.
 
     Random roads use the profiles ``first_profile .. first_profile + n_profiles - 1`` of the
     seed (each depends only on the seed and its index). With ``histories=False`` only the
-    :class:`Envelope` is kept (bounded memory; for batches).
+    :class:`Envelope` is kept (bounded memory; for batches). ``reuse``: take the bridge model (and
+    its modal basis), the static envelope and the road from a small per-process cache when an
+    earlier run built the same ones (the explorer does, so that a speed change only re-integrates);
+    the numbers are identical.
     """
     start = time.perf_counter()
-    model = build_bridge_model(scenario.bridge)
-    road = build_road(scenario, model, n_profiles, first_index=first_profile)
+    if reuse:
+        model = _cached_model(scenario.bridge)
+        road = _cached_road(scenario, n_profiles, first_profile)
+    else:
+        model = build_bridge_model(scenario.bridge)
+        road = build_road(scenario, model, n_profiles, first_index=first_profile)
     integrator = scenario.make_integrator()
     if histories:
         result = simulate(model, scenario.vehicle, scenario.speed, road, scenario.approach, integrator,
@@ -147,6 +160,28 @@ def run_scenario(scenario: Scenario, n_profiles: int = 1, histories: bool = True
         result = None
         envelope = simulate_envelope(model, scenario.vehicle, scenario.speed, road, scenario.approach, integrator,
                                      scenario.modes, scenario.contact)
-    static = static_envelope(model, scenario.vehicle)
+    static = _cached_static(scenario.bridge, scenario.vehicle) if reuse else static_envelope(model, scenario.vehicle)
     factors = amplification_factors(model, envelope, static)
     return ScenarioRun(scenario, model, road, static, factors, result, envelope, time.perf_counter() - start)
+
+
+@lru_cache(maxsize=8)
+def _cached_model(bridge: Bridge) -> BridgeModel:
+    return build_bridge_model(bridge)
+
+
+@lru_cache(maxsize=16)
+def _cached_static(bridge: Bridge, vehicle: Vehicle) -> StaticEnvelope:
+    return static_envelope(_cached_model(bridge), vehicle)
+
+
+def _cached_road(scenario: Scenario, n_profiles: int, first_profile: int) -> RoadProfile:
+    """The road of :func:`build_road`; generated roads are kept (files are read each time)."""
+    model = _cached_model(scenario.bridge)
+    if scenario.road.kind == "file":
+        return build_road(scenario, model, n_profiles, first_index=first_profile)
+    extent = path_extent(model.length, scenario.vehicle, scenario.speed, scenario.approach, scenario.dt)
+    return _cached_generated_road(scenario.road, extent, n_profiles, first_profile)
+
+
+_cached_generated_road = lru_cache(maxsize=32)(_generated_road)

@@ -139,7 +139,7 @@ def scenario_for(settings: Settings) -> Scenario:
 
 def simulate(settings: Settings) -> ScenarioRun:
     """One crossing with full histories for ``settings`` (profile ``settings.profile`` of the seed)."""
-    return run_scenario(scenario_for(settings), n_profiles=1, histories=True, first_profile=settings.profile)
+    return run_scenario(scenario_for(settings), n_profiles=1, histories=True, first_profile=settings.profile, reuse=True)
 
 
 @dataclass

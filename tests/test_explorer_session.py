@@ -95,6 +95,19 @@ def test_bump_road_and_profile_index_reach_the_engine():
     np.testing.assert_allclose(second.road.heights[0], reference.road.heights[2])
 
 
+
+@pytest.mark.parametrize("road", ["B", "bump"])
+def test_cached_model_and_road_give_the_fresh_numbers(road):
+    """The explorer reuses model, static envelope and road between runs; a speed change in
+    between must not leak a stale road or model into the next run."""
+    for speed in (40.0, 90.0, 40.0):
+        settings = ss.Settings(road=road, seed=3, speed_kmh=speed, spans=(15.0, 20.0))
+        cached = ss.simulate(settings)
+        fresh = run_scenario(ss.scenario_for(settings), n_profiles=1, first_profile=settings.profile)
+        np.testing.assert_array_equal(cached.road.heights, fresh.road.heights)
+        np.testing.assert_array_equal(cached.result.moments, fresh.result.moments)
+        assert cached.factors.values == fresh.factors.values
+
 def test_playback_clock():
     clock = ss.Playback(duration=4.0)
     assert clock.advance(1.0) == 1.0
