@@ -166,6 +166,13 @@ def bad_inputs(tmp_path):
         (["run", "--out", str(tmp_path / "no-such-dir" / "run.csv")], "no-such-dir"),
         (["run", "--out", str(tmp_path / "run.txt")], "out"),
         (["run", "--bogus-option"], "bogus"),
+        (["run", "--modes", "0"], "modes: must be >= 1, got 0"),
+        (["run", "--modes", "-3"], "modes: must be >= 1, got -3"),
+        (["run", "--modes", "abc"], "modes: must be all, auto or a whole number of modes >= 1, got 'abc'"),
+        (["run", "--modes", "2.5"], "modes: "),
+        (["run", "--modes", "120"], "modes: 120 is more than the 119 modes of bridge 'continuous-2x15'"),
+        (["run", "--contact", "sticky"], "contact: unknown model 'sticky' (choose from bilateral, unilateral)"),
+        (["run", "--contact", "sticky", "--out", str(tmp_path / "run.csv")], "contact"),
     ]
     return cases
 

@@ -252,6 +252,12 @@ def test_study_overrides_reduce_the_paper_study(capsys, tmp_path):
     (["study", "--paper", "--speeds", "1:2:3:4"], "speeds: expected START:STOP:STEP"),
     (["study", "--paper", "--scheduler", "tcp://127.0.0.1:9", "--scheduler-timeout", "0.5"], "scheduler: cannot reach"),
     (["study"], "study: choose --paper or --config"),
+    (["sweep", "--modes", "0"], "modes: must be >= 1, got 0"),
+    (["sweep", "--modes", "abc"], "modes: must be all, auto or a whole number of modes >= 1, got 'abc'"),
+    (["sweep", "--contact", "sticky"], "contact: unknown model 'sticky'"),
+    (["study", "--paper", "--modes", "-3"], "modes: must be >= 1, got -3"),
+    (["study", "--paper", "--modes", "61"], "modes: 61 is more than the 60 modes of bridge 'simply-supported-15'"),
+    (["study", "--paper", "--contact", "sticky"], "contact: unknown model 'sticky'"),
 ])
 def test_bad_input_is_one_line_exit_2_and_nothing_written(capsys, tmp_path, argv, message):
     out = tmp_path / "out"
