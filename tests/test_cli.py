@@ -93,6 +93,37 @@ def test_out_writes_the_histories(capsys, tmp_path, suffix):
     assert [p.name for p in tmp_path.iterdir()] == [path.name]  # no temporary file left
 
 
+
+def test_unilateral_run_reports_each_axles_lift_offs_as_its_histories_show(capsys, tmp_path):
+    """A 10 cm, 2 m bump at 100 km/h throws both wheels of the 2-axle truck off the road; the JSON
+    intervals are exactly the runs of steps the written histories flag as out of contact."""
+    bump = ["--vehicle", "2-axle", "--speed", "100", "--approach", "5", "--bump", "0.1", "2.0", "--shape-at", "3"]
+    path = tmp_path / "run.npz"
+    status, out, err = run_cli(capsys, "run", *bump, "--contact", "unilateral", "--json", "--out", str(path))
+    assert status == 0, err
+    contact = json.loads(out)["contact"]
+    assert contact["model"] == "unilateral" and contact["loss_of_contact"] and contact["unsettled_steps"] == 0
+    assert len(contact["lift_off"]) == 2 and all(contact["lift_off"])
+    with np.load(path) as arrays:
+        time, flags = arrays["time"], arrays["in_contact"]
+        positions, forces = arrays["axle_positions"], arrays["contact_forces"]
+    assert np.all(forces[flags == 0] == 0.0) and forces.min() == 0.0
+    for axle, intervals in enumerate(contact["lift_off"]):
+        off = np.flatnonzero(flags[:, axle] == 0)
+        starts = off[np.r_[True, np.diff(off) > 1]]
+        assert [item["t_start"] for item in intervals] == pytest.approx(list(time[starts]), abs=1e-12)
+        for item in intervals:
+            assert set(item) == {"t_start", "t_end", "x_start", "x_end", "duration", "max_gap"}
+            assert item["duration"] == pytest.approx(item["t_end"] - item["t_start"]) and item["duration"] > 0
+            assert item["x_start"] == pytest.approx(np.interp(item["t_start"], time, positions[:, axle]))
+            assert 2.0 <= item["x_start"] <= 6.0 and 0.0 < item["max_gap"] < 0.1
+    status, out, _ = run_cli(capsys, "run", *bump, "--json")
+    bilateral = json.loads(out)["contact"]
+    assert bilateral["lift_off"] == [[], []] and bilateral["model"] == "bilateral"
+    assert min(bilateral["min_total_force"]) < 0  # the bilateral tyre pulls: the reason for the option
+    status, out, _ = run_cli(capsys, "run", *bump, "--contact", "unilateral")
+    assert "lift-off: axle 1 1x" in out and "axle 2 1x" in out
+
 def test_profile_csv_and_bump(capsys, tmp_path):
     x = np.arange(-30.0, 60.0, 0.05)
     csv = tmp_path / "road.csv"
