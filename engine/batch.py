@@ -4,8 +4,8 @@ A sweep needs, per crossing, only the extremes over time of the total moment at 
 :func:`engine.simulate.moment_envelope` (bilateral tyres: the approach as its exact linear map,
 only the deck marched) or :func:`engine.simulate.simulate_envelope` (unilateral tyres, which may
 lift off on the approach too). :func:`speed_factors` adds what stays the same over a sweep —
-bridge model and modal basis, static envelope, road profiles (their extent does not depend on
-the speed, see :func:`engine.simulate.path_extent`) — from a small per-process cache, so a
+bridge model and modal basis, static envelope (:mod:`engine.reuse`), road profiles (their
+extent does not depend on the speed, see :func:`engine.simulate.path_extent`) — from small per-process caches, so a
 sweep or a study pays for them once per process, in whatever order its work units come.
 """
 
@@ -15,23 +15,14 @@ from functools import lru_cache
 
 import numpy as np
 
-from .bridge import Bridge, BridgeModel, build_bridge_model
+from .bridge import Bridge
 from .errors import check_finite_result
-from .factors import StaticEnvelope, factor_values, static_envelope
+from .factors import factor_values
 from .integrators import WILSON_THETA, make_integrator
+from .reuse import shared_model, shared_static_envelope
 from .road import RoadProfile, iso8608_profiles
 from .simulate import moment_envelope, path_extent, simulate_envelope
 from .vehicle import Vehicle
-
-
-@lru_cache(maxsize=4)
-def _model(bridge: Bridge) -> BridgeModel:
-    return build_bridge_model(bridge)
-
-
-@lru_cache(maxsize=8)
-def _static(bridge: Bridge, vehicle: Vehicle) -> StaticEnvelope:
-    return static_envelope(_model(bridge), vehicle)
 
 
 @lru_cache(maxsize=8)   # the roads of a whole study (about 50 MB each for 100 profiles)
@@ -53,7 +44,7 @@ def speed_factors(bridge: Bridge, vehicle: Vehicle, roughness: str, speed: float
     moment of each crossing occurred. Same numbers as :func:`engine.scenario.run_scenario`
     with ``n_profiles`` profiles, to round-off.
     """
-    model = _model(bridge)
+    model = shared_model(bridge)
     scheme = make_integrator(integrator, dt, theta)
     road, transposed = _road(roughness, seed, n_profiles, *path_extent(model.length, vehicle, speed, approach, dt))
     if contact == "bilateral":
@@ -62,7 +53,7 @@ def speed_factors(bridge: Bridge, vehicle: Vehicle, roughness: str, speed: float
         envelope = simulate_envelope(model, vehicle, speed, road, approach, scheme, modes, contact,
                                      deflections=False, heights=transposed)
         m_max, m_min = envelope.moment_max, envelope.moment_min
-    row = factor_values(model, m_max, m_min, _static(bridge, vehicle))
+    row = factor_values(model, m_max, m_min, shared_static_envelope(bridge, vehicle))
     check_finite_result("factors", *row.values())
     row["max_sagging_x"] = model.x_nodes[np.argmax(m_max, axis=1)]
     row["max_hogging_x"] = model.x_nodes[np.argmin(m_min, axis=1)]

@@ -17,6 +17,7 @@ from .factors import Factors, StaticEnvelope, amplification_factors, static_enve
 from .integrators import WILSON_THETA, Integrator, make_integrator
 from .march import check_contact
 from .modal import check_modes
+from .reuse import shared_model, shared_static_envelope
 from .road import RoadProfile, bump_profile, iso8608_profiles, load_profile_csv, ramp_profile, roughness_class
 from .simulate import Envelope, RunResult, path_extent, simulate, simulate_envelope
 from .vehicle import Vehicle
@@ -146,7 +147,7 @@ def run_scenario(scenario: Scenario, n_profiles: int = 1, histories: bool = True
     """
     start = time.perf_counter()
     if reuse:
-        model = _cached_model(scenario.bridge)
+        model = shared_model(scenario.bridge)
         road = _cached_road(scenario, n_profiles, first_profile)
     else:
         model = build_bridge_model(scenario.bridge)
@@ -160,24 +161,14 @@ def run_scenario(scenario: Scenario, n_profiles: int = 1, histories: bool = True
         result = None
         envelope = simulate_envelope(model, scenario.vehicle, scenario.speed, road, scenario.approach, integrator,
                                      scenario.modes, scenario.contact)
-    static = _cached_static(scenario.bridge, scenario.vehicle) if reuse else static_envelope(model, scenario.vehicle)
+    static = shared_static_envelope(scenario.bridge, scenario.vehicle) if reuse else static_envelope(model, scenario.vehicle)
     factors = amplification_factors(model, envelope, static)
     return ScenarioRun(scenario, model, road, static, factors, result, envelope, time.perf_counter() - start)
 
 
-@lru_cache(maxsize=8)
-def _cached_model(bridge: Bridge) -> BridgeModel:
-    return build_bridge_model(bridge)
-
-
-@lru_cache(maxsize=16)
-def _cached_static(bridge: Bridge, vehicle: Vehicle) -> StaticEnvelope:
-    return static_envelope(_cached_model(bridge), vehicle)
-
-
 def _cached_road(scenario: Scenario, n_profiles: int, first_profile: int) -> RoadProfile:
     """The road of :func:`build_road`; generated roads are kept (files are read each time)."""
-    model = _cached_model(scenario.bridge)
+    model = shared_model(scenario.bridge)
     if scenario.road.kind == "file":
         return build_road(scenario, model, n_profiles, first_index=first_profile)
     extent = path_extent(model.length, scenario.vehicle, scenario.speed, scenario.approach, scenario.dt)

@@ -329,10 +329,10 @@ def sweep_units(bridge: Bridge, vehicle: Vehicle, roughness: str, speeds_kmh, n_
 
 def _check_modes_fit(scenario: Scenario) -> None:
     """The ``modes`` setting against the bridge (more modes than it has is an error, before anything runs)."""
-    from .batch import _model
     from .modal import mode_count
+    from .reuse import shared_model
 
-    mode_count(_model(scenario.bridge), scenario.modes, scenario.dt)
+    mode_count(shared_model(scenario.bridge), scenario.modes, scenario.dt)
 
 
 def sweep(bridge: Bridge | str, vehicle: Vehicle | str, roughness: str, speeds_kmh, n_profiles: int = 100,

@@ -158,10 +158,10 @@ def _scenario(args: argparse.Namespace):
     scenario = Scenario(bridge=bridge, vehicle=vehicle, speed=speed_kmh * KMH, road=road, approach=approach,
                         integrator=args.integrator, dt=dt, theta=_float("theta", args.theta), modes=args.modes,
                         contact=args.contact)
-    from engine.batch import _model
     from engine.modal import mode_count
+    from engine.reuse import shared_model
 
-    mode_count(_model(bridge), scenario.modes, dt)     # more modes than the bridge has: refused before running
+    mode_count(shared_model(bridge), scenario.modes, dt)     # more modes than the bridge has: refused before running
     return scenario
 
 

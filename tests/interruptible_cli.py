@@ -23,7 +23,7 @@ def main() -> int:
     save = study_store.UnitStore.save
 
     def save_then_wait(self, unit, row):
-        path = save(self, unit, row)
+        save(self, unit, row)
         print(MARKER, file=sys.stderr, flush=True)
         while True:          # until the test's SIGINT raises KeyboardInterrupt here
             signal.pause()
