@@ -516,12 +516,13 @@ def _settle_contact(p, t, coupled, scheme, deck, axles, path, heights, slopes, s
                 ever_off[i] = 1.0
         if not changed:
             return True
-        coupled_step(p, p + 1, t, coupled, scheme, deck, axles, path, heights, slopes, state, new_bridge,
+        coupled_step(p, p + uint64(1), t, coupled, scheme, deck, axles, path, heights, slopes, state, new_bridge,
                      new_vehicle, g, w)
     for i in range(n_axles):
         if ever_off[i] != 0.0:
             on[i, p] = 0.0
-    coupled_step(p, p + 1, t, coupled, scheme, deck, axles, path, heights, slopes, state, new_bridge, new_vehicle, g, w)
+    coupled_step(p, p + uint64(1), t, coupled, scheme, deck, axles, path, heights, slopes, state, new_bridge, new_vehicle,
+                 g, w)
     return False
 
 
@@ -560,7 +561,7 @@ def advance(t0, t1, scheme, deck, axles, path, heights, slopes, state, spare_bri
                     psi0[i, mode] = psi[i, mode]
             step_geometry(X[t + 1], scheme, deck, axles, g)
         current = State(current_bridge, current_vehicle, contact, q)
-        coupled_step(0, n_p, t, coupled, scheme, deck, axles, path, heights, slopes, current, next_bridge,
+        coupled_step(uint64(0), n_p, t, coupled, scheme, deck, axles, path, heights, slopes, current, next_bridge,
                      next_vehicle, g, w)
         if unilateral and dynamic:
             for p in range(n_p):

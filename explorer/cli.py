@@ -109,7 +109,7 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--study", action="store_true", help="time the whole paper study instead (vbi study --paper)")
     bench.add_argument("--workers", default="auto", help="with --study: local worker processes (default %(default)s: the cores)")
     bench.add_argument("--profiles", help="with --study: profiles per speed (default: the paper's 100)")
-    bench.add_argument("--speeds", help="with --study: START:STOP:STEP km/h (default: the paper's 10:120:1.08)")
+    bench.add_argument("--speeds", help="with --study: START:STOP:STEP km/h or 'paper' (default: the paper's grid, 104 speeds)")
     bench.add_argument("--explorer", action="store_true",
                        help="also time the explorer: control change to new run, frame rate with 5 clients")
     bench.add_argument("--startup", action="store_true",
