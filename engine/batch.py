@@ -21,6 +21,7 @@ from .factors import factor_values
 from .integrators import WILSON_THETA, make_integrator
 from .reuse import shared_model, shared_static_envelope
 from .road import RoadProfile, iso8608_profiles
+from .march import profile_columns
 from .simulate import moment_envelope, path_extent, simulate_envelope
 from .vehicle import Vehicle
 
@@ -30,7 +31,7 @@ def _road(roughness: str, seed: int, n_profiles: int, x_start: float,
           x_end: float) -> tuple[RoadProfile, tuple[np.ndarray, np.ndarray]]:
     """The profiles and their transposed heights and slopes (work units of a study come interleaved)."""
     road = iso8608_profiles(roughness, x_start, x_end, n_profiles=n_profiles, seed=seed)
-    return road, (np.ascontiguousarray(road.heights.T), np.ascontiguousarray(road.slopes.T))
+    return road, profile_columns(road)
 
 
 def speed_factors(bridge: Bridge, vehicle: Vehicle, roughness: str, speed: float, n_profiles: int,

@@ -87,6 +87,13 @@ class Crossing:
         return left + (values[:, j + 1] - left) * w
 
 
+def profile_columns(road: RoadProfile) -> tuple[np.ndarray, np.ndarray]:
+    """The road's heights (m) and slopes (m/m) as new writable (n_samples, n_p) C arrays: the layout the
+    kernel reads, and always the same array type, so one compiled specialisation serves every batch
+    size (a one-profile transpose would otherwise be a read-only view)."""
+    return np.array(road.heights.T, order="C"), np.array(road.slopes.T, order="C")
+
+
 def make_crossing(basis: ModalBasis, vehicle: Vehicle, speed: float, road: RoadProfile, approach: float,
                   integrator: Integrator) -> Crossing:
     """The :class:`Crossing` of ``vehicle`` at ``speed`` (m/s) from ``-approach`` (m) over ``road``."""
@@ -148,7 +155,7 @@ def march(c: Crossing, reducer, contact: str = "bilateral", entry: np.ndarray | 
     road = c.road
     n_p = road.n_profiles
     if heights is None:
-        heights = (np.ascontiguousarray(road.heights.T), np.ascontiguousarray(road.slopes.T))
+        heights = profile_columns(c.road)
     scheme, deck, axles, path = _kernel_inputs(c)
     n_modes, n_axles, n_v, n_nodes = c.basis.n_modes, len(c.tables.P), c.tables.n_v, c.basis.model.n_nodes
     state = kernel.State(np.zeros((3, n_modes, n_p)), np.zeros((3, n_v, n_p)), np.ones((n_axles, n_p)),

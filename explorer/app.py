@@ -62,7 +62,7 @@ def serve(host: str = "127.0.0.1", port: int = 8080, output_dir: Path | None = N
 
     from engine.warmup import warm_up
 
-    print("vbi explore: loading the compiled kernel (compiling it the first time takes a few seconds)...",
+    print("vbi explore: loading the compiled kernel (the first time after installing it is compiled: up to half a minute)...",
           file=sys.stderr, flush=True)
     warm_up()
     app = ExplorerApp(host, port, output_dir, modes, contact)
