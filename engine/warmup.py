@@ -2,9 +2,9 @@
 
 numba compiles :mod:`engine.kernel` on first call and caches the machine code beside the sources
 (or in numba's user cache folder when that is read-only); later processes load it in a fraction
-of a second. :func:`warm_up` runs one tiny crossing through every path (histories and envelope,
-bilateral and unilateral tyres, static correction and all modes) so that no user-facing call
-pays for compilation. A failure to compile becomes :class:`KernelError`, one line.
+of a second. :func:`warm_up` runs two tiny crossings that reach every compiled function (each has a single
+specialisation) so that no user-facing call pays for compilation. A failure to compile becomes
+:class:`KernelError`, one line.
 """
 
 from __future__ import annotations
@@ -27,18 +27,17 @@ def warm_up() -> float:
         from .bridge import Bridge, build_bridge_model
         from .integrators import wilson
         from .road import iso8608_profiles
-        from .simulate import moment_envelope, path_extent, simulate, simulate_envelope
-        from .vehicle import moving_force, sprung_mass
+        from .simulate import moment_envelope, path_extent, simulate
+        from .vehicle import sprung_mass
 
         model = build_bridge_model(Bridge(spans=(2.0, 2.0), element_length=1.0, name="warm-up"))
-        integrator = wilson(0.005)
-        for vehicle in (sprung_mass(1000.0, 1.0e6, 1.0e3), moving_force(1000.0)):
-            road = iso8608_profiles("B", *path_extent(model.length, vehicle, 10.0, 0.5, integrator.dt),
-                                    n_profiles=2, seed=1)
-            for modes in ("all", 2):
-                simulate(model, vehicle, 10.0, road, 0.5, integrator, modes, "unilateral")
-                simulate_envelope(model, vehicle, 10.0, road, 0.5, integrator, modes, "bilateral")
-                moment_envelope(model, vehicle, 10.0, road, 0.5, integrator, modes)
+        integrator, vehicle = wilson(0.005), sprung_mass(1000.0, 1.0e6, 1.0e3)
+        road = iso8608_profiles("B", *path_extent(model.length, vehicle, 10.0, 0.5, integrator.dt),
+                                n_profiles=2, seed=1)
+        # every kernel function has one specialisation (tests/test_warmup.py checks that these two
+        # calls reach them all): histories with unilateral tyres, and the study's envelope
+        simulate(model, vehicle, 10.0, road, 0.5, integrator, 2, "unilateral")
+        moment_envelope(model, vehicle, 10.0, road, 0.5, integrator, 2)
     except NumbaError as exc:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise KernelError(f"kernel: the compiled time-stepping kernel could not be built ({first})") from None
