@@ -101,7 +101,7 @@ def run_explorer_benchmarks(repeat: int = 7, clients: int = 5, seconds: float = 
         "case": {"bridge_spans_m": list(case.spans), "vehicle": case.vehicle, "road": case.road,
                  "clients": clients, "seconds": seconds},
         "control_to_run_ready": {"median_s": statistics.median(latencies), "max_s": max(latencies),
-                                 "repeat": repeat, "target_s": 0.150},
+                                 "repeat": repeat, "target_max_s": 0.100},
         "frame_rate": {"per_client_fps": fps, "min_fps": min(fps), "target_fps": 30.0,
                        "per_client_mb_per_s": mbytes},
     }
@@ -113,7 +113,7 @@ def format_text(results: dict) -> str:
         f"explorer: {c['vehicle']} on spans {'+'.join(f'{s:g}' for s in c['bridge_spans_m'])} m, road {c['road']}, "
         f"{c['clients']} clients streaming",
         f"  control change -> new run ready: median {lat['median_s'] * 1e3:6.1f} ms  (max {lat['max_s'] * 1e3:.1f} ms, "
-        f"target <= {lat['target_s'] * 1e3:.0f} ms)",
+        f"target: every swap <= {lat['target_max_s'] * 1e3:.0f} ms)",
         f"  frame rate per client: min {fr['min_fps']:.1f} fps  (all: "
         f"{', '.join(f'{f:.1f}' for f in fr['per_client_fps'])}; target >= {fr['target_fps']:.0f} fps; "
         f"{statistics.mean(fr['per_client_mb_per_s']):.2f} MB/s each)",

@@ -1,0 +1,49 @@
+"""``vbi bench``: the documented fields, consistent figures, and bad options refused (no timing asserted)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from engine.modal import mode_count
+from engine.presets import load_bridge
+from engine.reuse import shared_model
+from explorer.cli import main
+
+
+def test_bench_reports_each_case_with_its_target(capsys):
+    assert main(["bench", "--json", "--repeat", "2"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["machine"]["cores"] >= 1
+    case = data["case"]
+    model = shared_model(load_bridge(case["bridge"]))
+    assert case["modes_default"] == mode_count(model, "auto", case["dt_s"]) == 12
+    assert case["modes_all"] == model.n_free == len(model.omega) == 119
+    for name, target in (("crossing_1_profile", 0.010), ("crossing_1_profile_all_modes", 0.015),
+                         ("crossing_100_profiles", 0.5)):
+        figure = data[name]
+        assert 0 < figure["min_s"] <= figure["median_s"] and figure["target_s"] == target, name
+    hundred = data["crossing_100_profiles"]
+    assert hundred["simulations_per_s"] == pytest.approx(100 / hundred["median_s"])
+
+
+def test_bench_study_covers_the_whole_job(capsys):
+    assert main(["bench", "--study", "--profiles", "1", "--speeds", "120", "--workers", "1", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    study = data["study"]
+    assert study["n_simulations"] == 2 * 2 * 2 * 1 * 1 and study["workers"] == 1
+    assert 0 < data["compute_s"] <= data["total_s"] and data["target_s"] == 10.0
+    assert data["simulations_per_s"] == pytest.approx(study["n_simulations"] / data["compute_s"])
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["bench", "--repeat", "0"], "vbi: error: repeat: must be >= 1, got '0'"),
+    (["bench", "--repeat", "x"], "vbi: error: repeat: must be an integer, got 'x'"),
+    (["bench", "--study", "--workers", "0"], "vbi: error: workers: must be an integer >= 1 or auto, got 0"),
+    (["bench", "--study", "--speeds", "abc"], "vbi: error: speeds: expected START:STOP:STEP in km/h"),
+])
+def test_bad_bench_options(argv, message, capsys):
+    assert main(argv) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and err.startswith(message) and err.count("\n") == 1
