@@ -152,7 +152,7 @@ def run_study_benchmark(workers: str = "auto", profiles: str | None = None, spee
                   "n_simulations": spec.n_simulations, "workers": n_workers, "figures": figures is not None},
         "compute_s": compute_s,
         "total_s": total_s,
-        "target_s": 10.0,
+        "target_s": 10.0 if spec.n_simulations == paper_study().n_simulations else None,
         "simulations_per_s": spec.n_simulations / compute_s,
     }
 
@@ -165,5 +165,7 @@ def format_study_text(results: dict) -> str:
         f"{s['n_speeds']} speeds x {s['n_profiles']} profiles = {s['n_simulations']} simulations, "
         f"{s['workers']} worker(s)",
         f"  simulations:                  {results['compute_s']:8.1f} s  ({results['simulations_per_s']:.0f} simulations/s)",
-        f"  whole study (report, figures): {results['total_s']:7.1f} s  (target <= {results['target_s']:.0f} s)",
+        f"  whole study (report, figures): {results['total_s']:7.1f} s  ("
+        + (f"target <= {results['target_s']:.0f} s)" if results["target_s"] is not None
+           else "a reduced study: the 10 s target is for the whole paper study)"),
     ])

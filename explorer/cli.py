@@ -81,19 +81,19 @@ def build_parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="simulate one crossing and report amplification factors")
     scenario_options(run)
     run.add_argument("--speed", default=DEFAULT_SPEED_KMH, help="vehicle speed in km/h (default %(default)s)")
-    run.add_argument("--roughness", default=DEFAULT_ROUGHNESS,
-                     help=f"ISO 8608 class: {', '.join(ROUGHNESS_CLASSES)} (default %(default)s)")
-    run.add_argument("--seed", default=DEFAULT_SEED, help="random seed of the road profile (default %(default)s)")
+    run.add_argument("--roughness", help=f"ISO 8608 class of the random road: {', '.join(ROUGHNESS_CLASSES)} "
+                                         f"(default {DEFAULT_ROUGHNESS})")
+    run.add_argument("--seed", help=f"random seed of the road profile (default {DEFAULT_SEED})")
     run.add_argument("--profile", help="road profile CSV (x m, height m; x = 0 at the bridge's left end)")
     run.add_argument("--bump", nargs=2, metavar=("HEIGHT", "LENGTH"),
                      help="deterministic (1-cos) bump of HEIGHT m over LENGTH m instead of a random road")
     run.add_argument("--ramp", nargs=2, metavar=("HEIGHT", "LENGTH"),
                      help="deterministic ramp rising HEIGHT m over LENGTH m instead of a random road")
-    run.add_argument("--shape-at", default="0", help="x (m) where --bump/--ramp starts (default %(default)s)")
+    run.add_argument("--shape-at", metavar="X_M", help="x (m) where --bump/--ramp starts (default 0)")
     run.add_argument("--approach", default="100", help="road length before the bridge in m (default %(default)s)")
     run.add_argument("--dt", default="0.002", help="time step in s (default %(default)s)")
     run.add_argument("--integrator", default="wilson", help="wilson or newmark (default %(default)s)")
-    run.add_argument("--theta", default=str(WILSON_THETA), help="Wilson θ >= 1.37 (default %(default)s)")
+    run.add_argument("--theta", help=f"Wilson θ >= 1.37, with --integrator wilson (default {WILSON_THETA})")
     solver_options(run)
     run.add_argument("--json", action="store_true", help="print one JSON object")
     run.add_argument("--out", help="write the time histories to FILE.csv or FILE.npz")
@@ -105,9 +105,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     bench = sub.add_parser("bench", help="measure the engine's speed")
     bench.add_argument("--json", action="store_true", help="print one JSON object")
-    bench.add_argument("--repeat", default="7", help="repetitions per case, median reported (default %(default)s)")
+    bench.add_argument("--repeat", help="repetitions per case, median reported (default 7; not with --study)")
     bench.add_argument("--study", action="store_true", help="time the whole paper study instead (vbi study --paper)")
-    bench.add_argument("--workers", default="auto", help="with --study: local worker processes (default %(default)s: the cores)")
+    bench.add_argument("--workers", help="with --study: local worker processes (default auto: the cores)")
     bench.add_argument("--profiles", help="with --study: profiles per speed (default: the paper's 100)")
     bench.add_argument("--speeds", help="with --study: START:STOP:STEP km/h or 'paper' (default: the paper's grid, 104 speeds)")
     bench.add_argument("--explorer", action="store_true",
@@ -123,6 +123,12 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _only_with(args: argparse.Namespace, name: str, applies: bool, where: str) -> None:
+    """An option given where it does not apply is an error naming it (never silently ignored)."""
+    if not applies and getattr(args, name.replace("-", "_")) not in (None, False):
+        raise InputError(f"{name}: --{name} applies only {where}")
+
+
 def _scenario(args: argparse.Namespace):
     from engine.presets import load_bridge, load_vehicle
     from engine.scenario import KMH, RoadSpec, Scenario
@@ -135,6 +141,10 @@ def _scenario(args: argparse.Namespace):
     chosen = [name for name in ("profile", "bump", "ramp") if getattr(args, name)]
     if len(chosen) > 1:
         raise InputError(f"{chosen[1]}: choose only one of --profile, --bump, --ramp")
+    _only_with(args, "shape-at", bool(args.bump or args.ramp), "with --bump or --ramp")
+    for name in ("roughness", "seed"):
+        _only_with(args, name, not chosen, f"to a random road, not with --{chosen[0]}" if chosen else "")
+    _only_with(args, "theta", args.integrator == "wilson", "with --integrator wilson")
     if args.profile:
         if not Path(args.profile).is_file():
             raise InputError(f"profile: file {args.profile!r} does not exist")
@@ -146,9 +156,9 @@ def _scenario(args: argparse.Namespace):
         if length <= 0:
             raise InputError(f"{kind} length: must be > 0 m, got {length_text!r}")
         road = RoadSpec(kind=kind, height=_float(f"{kind} height", height_text), length=length,
-                        position=_float("shape-at", args.shape_at))
+                        position=_float("shape-at", args.shape_at or "0"))
     else:
-        road = RoadSpec(roughness=args.roughness, seed=_int("seed", args.seed))
+        road = RoadSpec(roughness=args.roughness or DEFAULT_ROUGHNESS, seed=_int("seed", args.seed or DEFAULT_SEED))
     approach = _float("approach", args.approach)
     if approach < 0:
         raise InputError(f"approach: must be >= 0 m, got {args.approach!r}")
@@ -156,7 +166,8 @@ def _scenario(args: argparse.Namespace):
     if dt <= 0:
         raise InputError(f"dt: must be > 0 s, got {args.dt!r}")
     scenario = Scenario(bridge=bridge, vehicle=vehicle, speed=speed_kmh * KMH, road=road, approach=approach,
-                        integrator=args.integrator, dt=dt, theta=_float("theta", args.theta), modes=args.modes,
+                        integrator=args.integrator, dt=dt, theta=_float("theta", args.theta or str(WILSON_THETA)),
+                        modes=args.modes,
                         contact=args.contact)
     from engine.modal import mode_count
     from engine.reuse import shared_model
@@ -227,11 +238,15 @@ def cmd_run(args: argparse.Namespace) -> int:
 def cmd_bench(args: argparse.Namespace) -> int:
     from . import bench
 
+    for name in ("workers", "profiles", "speeds"):
+        _only_with(args, name, args.study, "with --study")
+    for name in ("repeat", "explorer", "startup"):
+        _only_with(args, name, not args.study, "without --study (it times the single crossings)")
     if args.study:
-        results = bench.run_study_benchmark(args.workers, args.profiles, args.speeds)
+        results = bench.run_study_benchmark(args.workers or "auto", args.profiles, args.speeds)
         print(json.dumps(results, indent=2) if args.json else bench.format_study_text(results))
         return 0
-    repeat = _int("repeat", args.repeat)
+    repeat = _int("repeat", args.repeat or "7")
     if repeat < 1:
         raise InputError(f"repeat: must be >= 1, got {args.repeat!r}")
     results = bench.run_benchmarks(repeat, startup=args.startup)

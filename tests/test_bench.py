@@ -33,8 +33,11 @@ def test_bench_study_covers_the_whole_job(capsys):
     data = json.loads(capsys.readouterr().out)
     study = data["study"]
     assert study["n_simulations"] == 2 * 2 * 2 * 1 * 1 and study["workers"] == 1
-    assert 0 < data["compute_s"] <= data["total_s"] and data["target_s"] == 10.0
+    assert 0 < data["compute_s"] <= data["total_s"]
+    assert data["target_s"] is None            # the 10 s target is the whole paper study's
     assert data["simulations_per_s"] == pytest.approx(study["n_simulations"] / data["compute_s"])
+    assert main(["bench", "--study", "--profiles", "1", "--speeds", "120", "--workers", "1"]) == 0
+    assert "a reduced study: the 10 s target is for the whole paper study" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize("argv, message", [
@@ -42,6 +45,12 @@ def test_bench_study_covers_the_whole_job(capsys):
     (["bench", "--repeat", "x"], "vbi: error: repeat: must be an integer, got 'x'"),
     (["bench", "--study", "--workers", "0"], "vbi: error: workers: must be an integer >= 1 or auto, got 0"),
     (["bench", "--study", "--speeds", "abc"], "vbi: error: speeds: expected START:STOP:STEP in km/h"),
+    (["bench", "--profiles", "2"], "vbi: error: profiles: --profiles applies only with --study"),
+    (["bench", "--workers", "2"], "vbi: error: workers: --workers applies only with --study"),
+    (["bench", "--speeds", "paper"], "vbi: error: speeds: --speeds applies only with --study"),
+    (["bench", "--study", "--repeat", "3"], "vbi: error: repeat: --repeat applies only without --study"),
+    (["bench", "--study", "--startup"], "vbi: error: startup: --startup applies only without --study"),
+    (["bench", "--study", "--explorer"], "vbi: error: explorer: --explorer applies only without --study"),
 ])
 def test_bad_bench_options(argv, message, capsys):
     assert main(argv) == 2

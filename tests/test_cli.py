@@ -204,6 +204,10 @@ def bad_inputs(tmp_path):
         (["run", "--modes", "120"], "modes: 120 is more than the 119 modes of bridge 'continuous-2x15'"),
         (["run", "--contact", "sticky"], "contact: unknown model 'sticky' (choose from bilateral, unilateral)"),
         (["run", "--contact", "sticky", "--out", str(tmp_path / "run.csv")], "contact"),
+        (["run", "--shape-at", "3"], "shape-at: --shape-at applies only with --bump or --ramp"),
+        (["run", "--bump", "0.05", "1", "--roughness", "C"], "roughness: --roughness applies only to a random road, not with --bump"),
+        (["run", "--ramp", "0.05", "1", "--seed", "4"], "seed: --seed applies only to a random road, not with --ramp"),
+        (["run", "--integrator", "newmark", "--theta", "1.4"], "theta: --theta applies only with --integrator wilson"),
     ]
     return cases
 
