@@ -2,7 +2,7 @@
 
 numba compiles :mod:`engine.kernel` on first call and caches the machine code beside the sources
 (or in numba's user cache folder when that is read-only); later processes load it in a fraction
-of a second. :func:`warm_up` runs two tiny crossings that reach every compiled function (each has a single
+of a second. :func:`warm_up` runs three tiny crossings that reach every compiled function (each has a single
 specialisation) so that no user-facing call pays for compilation. A failure to compile becomes
 :class:`KernelError`, one line.
 """
@@ -34,10 +34,12 @@ def warm_up() -> float:
         integrator, vehicle = wilson(0.005), sprung_mass(1000.0, 1.0e6, 1.0e3)
         road = iso8608_profiles("B", *path_extent(model.length, vehicle, 10.0, 0.5, integrator.dt),
                                 n_profiles=2, seed=1)
-        # every kernel function has one specialisation (tests/test_warmup.py checks that these two
-        # calls reach them all): histories with unilateral tyres, and the study's envelope
+        # every kernel function has one specialisation (tests/test_warmup.py checks that these
+        # calls reach them all): histories with unilateral tyres, and the study's envelope with a
+        # static correction (whose residual step keeps the extremes) and without one
         simulate(model, vehicle, 10.0, road, 0.5, integrator, 2, "unilateral")
-        moment_envelope(model, vehicle, 10.0, road, 0.5, integrator, 2)
+        for modes in (2, "all"):
+            moment_envelope(model, vehicle, 10.0, road, 0.5, integrator, modes)
     except NumbaError as exc:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise KernelError(f"kernel: the compiled time-stepping kernel could not be built ({first})") from None

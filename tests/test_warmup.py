@@ -2,48 +2,67 @@
 
 from __future__ import annotations
 
-import dataclasses
+import json
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
 from numba.core.errors import TypingError
+
+from explorer.cli import main
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+USER_PATHS = """
+import dataclasses, json
 from numba.core.event import install_recorder
-from numba.core.registry import CPUDispatcher as Dispatcher
-
+from numba.core.registry import CPUDispatcher
 from engine import approach, kernel, march
-
 from engine.batch import speed_factors
 from engine.presets import load_bridge, load_vehicle
 from engine.scenario import KMH, RoadSpec, Scenario, run_scenario
 from engine.warmup import warm_up
 from explorer import session
-from explorer.cli import main
+
+def loaded():   # compiled functions called from Python and their specialisations in this process
+    return {f"{m.__name__}.{name}": len(getattr(m, name).signatures) for m in (kernel, march, approach)
+            for name in dir(m) if isinstance(getattr(m, name), CPUDispatcher) and getattr(m, name).signatures}
+
+warm_up()
+after_warm_up = loaded()
+two_span, truck = load_bridge("continuous-2x15"), load_vehicle("5-axle")
+base = Scenario(bridge=two_span, vehicle=truck, speed=80 * KMH, road=RoadSpec(roughness="B", seed=2), approach=10.0)
+with install_recorder("numba:compile") as recorder:
+    for changes in ({}, {"contact": "unilateral"}, {"modes": "all"}, {"modes": 3},
+                    {"vehicle": load_vehicle("moving-force")}, {"integrator": "newmark"},
+                    {"road": RoadSpec(kind="bump", height=0.05, length=1.0)}):
+        scenario = dataclasses.replace(base, **changes)
+        run_scenario(scenario, n_profiles=1)
+        run_scenario(scenario, n_profiles=3, histories=False)
+    for contact in ("bilateral", "unilateral"):
+        for modes in ("auto", "all"):
+            speed_factors(two_span, truck, "A", 60 * KMH, 1, contact=contact, modes=modes)
+            speed_factors(two_span, truck, "A", 60 * KMH, 4, contact=contact, modes=modes)
+    session.simulate(session.Settings(spans=(15.0, 20.0), contact="unilateral"))
+compiled = [e.data["dispatcher"].py_func.__qualname__ for _, e in recorder.buffer if e.is_start]
+print(json.dumps({"after_warm_up": after_warm_up, "after_use": loaded(), "compiled": compiled}))
+"""
 
 
 def test_warm_up_leaves_nothing_to_compile_for_the_user_paths():
-    """After warm_up, no run, sweep unit or explorer run meets a new specialisation (which would mean
-    a compile of many seconds in front of a user, e.g. a one-profile road being a read-only view)."""
-    warm_up()
-    two_span, truck = load_bridge("continuous-2x15"), load_vehicle("5-axle")
-    base = Scenario(bridge=two_span, vehicle=truck, speed=80 * KMH, road=RoadSpec(roughness="B", seed=2), approach=10.0)
-    with install_recorder("numba:compile") as recorder:
-        for changes in ({}, {"contact": "unilateral"}, {"modes": "all"}, {"modes": 3},
-                        {"vehicle": load_vehicle("moving-force")}, {"integrator": "newmark"},
-                        {"road": RoadSpec(kind="bump", height=0.05, length=1.0)}):
-            scenario = dataclasses.replace(base, **changes)
-            run_scenario(scenario, n_profiles=1)
-            run_scenario(scenario, n_profiles=3, histories=False)
-        for contact in ("bilateral", "unilateral"):
-            speed_factors(two_span, truck, "A", 60 * KMH, 1, contact=contact)
-            speed_factors(two_span, truck, "A", 60 * KMH, 4, contact=contact)
-        session.simulate(session.Settings(spans=(15.0, 20.0), contact="unilateral"))
-    compiled = [event.data["dispatcher"].py_func.__qualname__ for _, event in recorder.buffer if event.is_start]
-    assert compiled == []
-    # also when a stale on-disk cache would have served a second specialisation without compiling:
-    called_from_python = {name: getattr(module, name) for module in (kernel, march, approach)
-                          for name in dir(module) if isinstance(getattr(module, name), Dispatcher)}
-    versions = {name: len(f.signatures) for name, f in called_from_python.items() if f.signatures}
-    assert {"advance", "_start", "_residual_step", "_extremes", "_accumulate_weights"} <= set(versions)
-    assert set(versions.values()) == {1}, versions
+    """In a fresh process, after warm_up no run, sweep unit or explorer run reaches a compiled function
+    or a specialisation that warm_up did not load (which would mean a compile of many seconds in front
+    of a user, e.g. a one-profile road passed as a read-only view). A fresh process, because this one
+    has run everything already; with or without a compile cache on disk."""
+    process = subprocess.run([sys.executable, "-c", USER_PATHS], capture_output=True, text=True, cwd=ROOT,
+                             check=True)
+    result = json.loads(process.stdout.strip().splitlines()[-1])
+    assert result["compiled"] == []
+    assert result["after_use"] == result["after_warm_up"]
+    assert "engine.kernel.advance" in result["after_warm_up"] and "engine.march._extremes" in result["after_warm_up"]
+    assert set(result["after_warm_up"].values()) == {1}, result["after_warm_up"]   # one specialisation each
 
 
 def test_a_compile_failure_is_one_line_and_exit_status_1(capsys, monkeypatch):
