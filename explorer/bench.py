@@ -14,19 +14,10 @@ import platform
 import statistics
 import time
 
+from .cli_values import cpu_name, integer
+
 BENCH_CASE = {"bridge": "continuous-2x15", "vehicle": "5-axle", "speed_kmh": 100.0, "roughness": "B",
               "approach_m": 100.0, "dt_s": 0.002}
-
-
-def _cpu_name() -> str:
-    try:
-        with open("/proc/cpuinfo") as handle:
-            for line in handle:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
 
 
 def _time(job, repeat: int) -> dict:
@@ -57,7 +48,7 @@ def run_benchmarks(repeat: int = 7, startup: bool = False) -> dict:
     batch = _time(lambda: run_scenario(scenario, 100, histories=False), max(1, repeat // 2))
     run = run_scenario(scenario, 1)
     results = {
-        "machine": {"cores": os.cpu_count(), "cpu": _cpu_name(), "python": platform.python_version()},
+        "machine": {"cores": os.cpu_count(), "cpu": cpu_name(), "python": platform.python_version()},
         "case": BENCH_CASE | {"n_steps": run.result.n_steps, "modes_default": run.result.n_modes,
                               "modes_all": run.model.n_free},
         "crossing_1_profile": single | {"target_s": 0.010},
@@ -128,11 +119,10 @@ def run_study_benchmark(workers: str = "auto", profiles: str | None = None, spee
     from engine.study_exec import check_workers
 
     from . import study_figures, study_report
-    from .cli import _int
 
     n_workers = check_workers(workers)
     spec = paper_study()
-    spec = spec.with_overrides(n_profiles=_int("profiles", profiles) if profiles is not None else None,
+    spec = spec.with_overrides(n_profiles=integer("profiles", profiles) if profiles is not None else None,
                                speeds_kmh=speed_range(speeds) if speeds is not None else None)
     folder = tempfile.mkdtemp(prefix="vbi-bench-study-")
     try:
@@ -146,7 +136,7 @@ def run_study_benchmark(workers: str = "auto", profiles: str | None = None, spee
     finally:
         shutil.rmtree(folder, ignore_errors=True)
     return {
-        "machine": {"cores": os.cpu_count(), "cpu": _cpu_name(), "python": platform.python_version()},
+        "machine": {"cores": os.cpu_count(), "cpu": cpu_name(), "python": platform.python_version()},
         "study": {"bridges": [b.name for b in spec.bridges], "vehicles": [v.name for v in spec.vehicles],
                   "classes": list(spec.classes), "n_speeds": len(spec.speeds_kmh), "n_profiles": spec.n_profiles,
                   "n_simulations": spec.n_simulations, "workers": n_workers, "figures": figures is not None},

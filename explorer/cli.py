@@ -16,7 +16,6 @@ for _variable in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import argparse
 import json
-import math
 import sys
 from pathlib import Path
 
@@ -24,6 +23,8 @@ from engine.errors import InputError
 from engine.integrators import WILSON_THETA
 from engine.road import ROUGHNESS_CLASSES
 from engine.scenario import DEFAULT_CONTACT, DEFAULT_MODES
+
+from .cli_values import integer, number
 
 DEFAULT_BRIDGE = "continuous-2x15"
 DEFAULT_VEHICLE = "2-axle"
@@ -37,23 +38,6 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message: str) -> None:  # type: ignore[override]
         raise InputError(message)
-
-
-def _float(field: str, text: str) -> float:
-    try:
-        value = float(text)
-    except (TypeError, ValueError):
-        raise InputError(f"{field}: must be a number, got {text!r}") from None
-    if not math.isfinite(value):
-        raise InputError(f"{field}: must be finite, got {text!r}")
-    return value
-
-
-def _int(field: str, text: str) -> int:
-    try:
-        return int(text)
-    except (TypeError, ValueError):
-        raise InputError(f"{field}: must be an integer, got {text!r}") from None
 
 
 def solver_options(p: argparse.ArgumentParser) -> None:
@@ -135,7 +119,7 @@ def _scenario(args: argparse.Namespace):
 
     bridge = load_bridge(args.bridge)
     vehicle = load_vehicle(args.vehicle)
-    speed_kmh = _float("speed", args.speed)
+    speed_kmh = number("speed", args.speed)
     if speed_kmh <= 0:
         raise InputError(f"speed: must be > 0 km/h, got {args.speed!r}")
     chosen = [name for name in ("profile", "bump", "ramp") if getattr(args, name)]
@@ -152,21 +136,21 @@ def _scenario(args: argparse.Namespace):
     elif args.bump or args.ramp:
         kind = "bump" if args.bump else "ramp"
         height_text, length_text = args.bump or args.ramp
-        length = _float(f"{kind} length", length_text)
+        length = number(f"{kind} length", length_text)
         if length <= 0:
             raise InputError(f"{kind} length: must be > 0 m, got {length_text!r}")
-        road = RoadSpec(kind=kind, height=_float(f"{kind} height", height_text), length=length,
-                        position=_float("shape-at", args.shape_at or "0"))
+        road = RoadSpec(kind=kind, height=number(f"{kind} height", height_text), length=length,
+                        position=number("shape-at", args.shape_at or "0"))
     else:
-        road = RoadSpec(roughness=args.roughness or DEFAULT_ROUGHNESS, seed=_int("seed", args.seed or DEFAULT_SEED))
-    approach = _float("approach", args.approach)
+        road = RoadSpec(roughness=args.roughness or DEFAULT_ROUGHNESS, seed=integer("seed", args.seed or DEFAULT_SEED))
+    approach = number("approach", args.approach)
     if approach < 0:
         raise InputError(f"approach: must be >= 0 m, got {args.approach!r}")
-    dt = _float("dt", args.dt)
+    dt = number("dt", args.dt)
     if dt <= 0:
         raise InputError(f"dt: must be > 0 s, got {args.dt!r}")
     scenario = Scenario(bridge=bridge, vehicle=vehicle, speed=speed_kmh * KMH, road=road, approach=approach,
-                        integrator=args.integrator, dt=dt, theta=_float("theta", args.theta or str(WILSON_THETA)),
+                        integrator=args.integrator, dt=dt, theta=number("theta", args.theta or str(WILSON_THETA)),
                         modes=args.modes,
                         contact=args.contact)
     from engine.modal import mode_count
@@ -246,7 +230,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
         results = bench.run_study_benchmark(args.workers or "auto", args.profiles, args.speeds)
         print(json.dumps(results, indent=2) if args.json else bench.format_study_text(results))
         return 0
-    repeat = _int("repeat", args.repeat or "7")
+    repeat = integer("repeat", args.repeat or "7")
     if repeat < 1:
         raise InputError(f"repeat: must be >= 1, got {args.repeat!r}")
     results = bench.run_benchmarks(repeat, startup=args.startup)
@@ -275,7 +259,7 @@ def cmd_study(args: argparse.Namespace) -> int:
 def cmd_explore(args: argparse.Namespace) -> int:
     from .app import serve
 
-    port = _int("port", args.port)
+    port = integer("port", args.port)
     if not 1 <= port <= 65535:
         raise InputError(f"port: must be in 1..65535, got {args.port!r}")
     from engine.modal import check_modes

@@ -77,9 +77,9 @@ def add_parsers(sub, scenario_options, solver_options) -> None:
 
 
 def _number(field: str, text: str, kind=float):
-    from .cli import _float, _int
+    from .cli_values import integer, number
 
-    return _float(field, text) if kind is float else _int(field, text)
+    return number(field, text) if kind is float else integer(field, text)
 
 
 def _out_folder(text: str | None, required: bool) -> Path | None:
@@ -235,9 +235,9 @@ def study_spec(args: argparse.Namespace):
 
 
 def machine_label() -> str:
-    from .bench import _cpu_name
+    from .cli_values import cpu_name
 
-    return f"{os.cpu_count()} cores ({_cpu_name()})"
+    return f"{os.cpu_count()} cores ({cpu_name()})"
 
 
 def cmd_study(args: argparse.Namespace) -> int:
