@@ -151,8 +151,7 @@ def _scenario(args: argparse.Namespace):
         raise InputError(f"dt: must be > 0 s, got {args.dt!r}")
     scenario = Scenario(bridge=bridge, vehicle=vehicle, speed=speed_kmh * KMH, road=road, approach=approach,
                         integrator=args.integrator, dt=dt, theta=number("theta", args.theta or str(WILSON_THETA)),
-                        modes=args.modes,
-                        contact=args.contact)
+                        modes=args.modes, contact=args.contact)
     from engine.modal import mode_count
     from engine.reuse import shared_model
 
