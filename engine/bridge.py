@@ -60,7 +60,7 @@ class Bridge:
         if len(self.spans) == 0:
             raise InputError("spans: at least one span is needed, got []")
         for i, span in enumerate(self.spans):
-            check_positive(f"spans[{i}]", span)
+            check_positive(f"span {i + 1}", span)
         check_positive("element_length", self.element_length)
         check_positive("E", self.E)
         check_positive("I", self.I)
@@ -72,7 +72,7 @@ class Bridge:
             n = span / self.element_length
             if abs(n - round(n)) > 1e-9 * max(1.0, n):
                 raise InputError(
-                    f"spans[{i}]: {span:g} m is not a whole multiple of "
+                    f"span {i + 1}: {span:g} m is not a whole multiple of "
                     f"element_length {self.element_length:g} m"
                 )
 

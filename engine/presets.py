@@ -82,7 +82,7 @@ def bridge_from_dict(data: dict[str, Any], where: str = "bridge", default_name: 
     spans = data["spans"]
     if not isinstance(spans, list) or not spans:
         raise InputError(f"{where}: spans: must be a non-empty list of lengths in m, got {spans!r}")
-    spans = tuple(_number(where, f"spans[{i}]", s) for i, s in enumerate(spans))
+    spans = tuple(_number(where, f"span {i + 1}", s) for i, s in enumerate(spans))
     values = {k: _number(where, k, data[k]) for k in BRIDGE_KEYS if k != "spans"}
     try:
         return Bridge(spans=spans, name=str(data.get("name", default_name)), **values)
@@ -110,11 +110,11 @@ def vehicle_from_dict(data: dict[str, Any], where: str = "vehicle", default_name
         _check_keys(where, data, ("axles",), ("name", "model", "bodies"))
         bodies = []
         for b, table in enumerate(_tables(where, "bodies", data.get("bodies", []))):
-            _check_keys(f"{where}: bodies[{b}]", table, BODY_KEYS)
-            bodies.append(Body(*(_number(f"{where}: bodies[{b}]", key, table[key]) for key in BODY_KEYS)))
+            _check_keys(f"{where}: body {b + 1}", table, BODY_KEYS)
+            bodies.append(Body(*(_number(f"{where}: body {b + 1}", key, table[key]) for key in BODY_KEYS)))
         axles = []
         for i, table in enumerate(_tables(where, "axles", data["axles"])):
-            here = f"{where}: axles[{i}]"
+            here = f"{where}: axle {i + 1}"
             if "body" in table:
                 _check_keys(here, table, AXLE_KEYS)
             else:  # an axle without a body: its mass sits on the tyre only

@@ -78,32 +78,32 @@ class Vehicle:
         if not self.axles:
             raise InputError("axles: a vehicle needs at least one axle")
         for b, body in enumerate(self.bodies):
-            check_positive(f"bodies[{b}].mass", body.mass)
-            check_positive(f"bodies[{b}].pitch_inertia", body.pitch_inertia)
-            check_non_negative(f"bodies[{b}].x_cg", body.x_cg)
+            check_positive(f"body {b + 1}: mass", body.mass)
+            check_positive(f"body {b + 1}: pitch_inertia", body.pitch_inertia)
+            check_non_negative(f"body {b + 1}: x_cg", body.x_cg)
         previous = -np.inf
         for i, axle in enumerate(self.axles):
-            check_non_negative(f"axles[{i}].offset", axle.offset)
+            check_non_negative(f"axle {i + 1}: offset", axle.offset)
             if axle.offset < previous:
-                raise InputError(f"axles[{i}].offset: axles must be listed front to back, got {axle.offset!r}")
+                raise InputError(f"axle {i + 1}: offset: axles must be listed front to back, got {axle.offset!r}")
             previous = axle.offset
-            check_positive(f"axles[{i}].static_load", axle.static_load)
+            check_positive(f"axle {i + 1}: static_load", axle.static_load)
             if self.model == "moving-force":
                 continue
-            check_positive(f"axles[{i}].unsprung_mass", axle.unsprung_mass)
-            check_positive(f"axles[{i}].tyre_stiffness", axle.tyre_stiffness)
-            check_non_negative(f"axles[{i}].tyre_damping", axle.tyre_damping)
+            check_positive(f"axle {i + 1}: unsprung_mass", axle.unsprung_mass)
+            check_positive(f"axle {i + 1}: tyre_stiffness", axle.tyre_stiffness)
+            check_non_negative(f"axle {i + 1}: tyre_damping", axle.tyre_damping)
             if axle.body is not None:
                 if not (0 <= axle.body < len(self.bodies)):
-                    raise InputError(f"axles[{i}].body: no body number {axle.body + 1}")
-                check_positive(f"axles[{i}].suspension_stiffness", axle.suspension_stiffness)
-                check_non_negative(f"axles[{i}].suspension_damping", axle.suspension_damping)
+                    raise InputError(f"axle {i + 1}: body: no body number {axle.body + 1}")
+                check_positive(f"axle {i + 1}: suspension_stiffness", axle.suspension_stiffness)
+                check_non_negative(f"axle {i + 1}: suspension_damping", axle.suspension_damping)
         if self.axles[0].offset != 0.0:
-            raise InputError(f"axles[0].offset: the front axle must have offset 0, got {self.axles[0].offset!r}")
+            raise InputError(f"axle 1: offset: the front axle must have offset 0, got {self.axles[0].offset!r}")
         for b in range(len(self.bodies)):
             carried = [a for a in self.axles if a.body == b]
             if len(carried) < 2:
-                raise InputError(f"bodies[{b}]: a body needs at least two axles to fix its pitch, got {len(carried)}")
+                raise InputError(f"body {b + 1}: a body needs at least two axles to fix its pitch, got {len(carried)}")
 
     # -- geometry -------------------------------------------------------------
     @property

@@ -99,6 +99,13 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--startup", action="store_true",
                        help="also time whole `vbi run` processes with a cold and a warm compile cache")
 
+    verify = sub.add_parser("verify", help="check the engine against closed forms and independent solutions",
+                            description="Run the verification cases (closed-form frequencies and influence lines, "
+                                        "Frýba's moving-force series, an independent sprung-mass solution, the dense "
+                                        "solver, crawl → DAF 1, a ballistic lift-off) and print one table; exit "
+                                        "status 1 if any case fails.")
+    verify.add_argument("--json", action="store_true", help="print one JSON object {\"cases\": [...]}")
+
     explore = sub.add_parser("explore", help="interactive 3D explorer in the browser (viser)")
     explore.add_argument("--host", default="127.0.0.1", help="address to bind (default %(default)s)")
     explore.add_argument("--port", default="8080", help="port (default %(default)s; the next free one if taken)")
@@ -243,6 +250,16 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_verify(args: argparse.Namespace) -> int:
+    from engine.verification import all_passed, format_table, run_checks
+    from engine.warmup import warm_up
+
+    warm_up()
+    checks = run_checks()
+    print(json.dumps({"cases": [c.as_dict() for c in checks]}, indent=2) if args.json else format_table(checks))
+    return 0 if all_passed(checks) else 1
+
+
 def cmd_sweep(args: argparse.Namespace) -> int:
     from . import studies
 
@@ -268,7 +285,7 @@ def cmd_explore(args: argparse.Namespace) -> int:
 
 
 COMMANDS = {"info": cmd_info, "run": cmd_run, "sweep": cmd_sweep, "study": cmd_study, "bench": cmd_bench,
-            "explore": cmd_explore}
+            "verify": cmd_verify, "explore": cmd_explore}
 
 
 def main(argv: list[str] | None = None) -> int:

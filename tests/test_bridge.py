@@ -322,9 +322,9 @@ def test_modal_shapes_equal_modes_times_load_matrix(double):
 # input validation
 # ---------------------------------------------------------------------------
 def test_span_not_multiple_of_element_length():
-    with pytest.raises(InputError, match=r"spans\[0\]"):
+    with pytest.raises(InputError, match=r"span 1: "):
         Bridge(spans=(15.2,), element_length=0.5)
-    with pytest.raises(InputError, match=r"spans\[1\]"):
+    with pytest.raises(InputError, match=r"span 2: "):
         Bridge(spans=(15.0, 15.3), element_length=0.5)
     Bridge(spans=(15.0, 14.5), element_length=0.5)  # fine
 
@@ -343,7 +343,7 @@ def test_non_positive_properties(field, value):
 
 
 def test_non_positive_span():
-    with pytest.raises(InputError, match=r"spans\[0\]"):
+    with pytest.raises(InputError, match=r"span 1: "):
         Bridge(spans=(0.0,))
     with pytest.raises(InputError, match="spans"):
         Bridge(spans=())

@@ -151,6 +151,34 @@ damping_ratio = 0.03
 """
 
 
+ONE_AXLE_BODY = """[[bodies]]
+mass = 2e4
+pitch_inertia = 1e5
+x_cg = 2.0
+
+[[axles]]
+offset = 0.0
+body = 1
+static_load = 1e5
+unsprung_mass = 700.0
+suspension_stiffness = 4e5
+suspension_damping = 1e4
+tyre_stiffness = 1.75e6
+tyre_damping = 3e3
+"""
+TWO_AXLES = ONE_AXLE_BODY + """
+[[axles]]
+offset = 4.0
+body = 1
+static_load = 1.2e5
+unsprung_mass = 700.0
+suspension_stiffness = 4e5
+suspension_damping = 1e4
+tyre_stiffness = 2e6
+tyre_damping = 3e3
+"""
+
+
 def bad_inputs(tmp_path):
     """(argv, text that the error line must contain)."""
     counter = iter(range(1000))
@@ -173,8 +201,8 @@ def bad_inputs(tmp_path):
         (["run", "--bridge", bridge("spans = [15.0\n")], "parse"),
         (["run", "--bridge", bridge(GOOD_BRIDGE.replace("damping_ratio = 0.03\n", ""))], "damping_ratio"),
         (["run", "--bridge", bridge(GOOD_BRIDGE.replace("damping_ratio", "dampin_ratio"))], "dampin_ratio"),
-        (["run", "--bridge", bridge(GOOD_BRIDGE.replace("[15.0]", "[15.2]"))], "spans[0]"),
-        (["run", "--bridge", bridge(GOOD_BRIDGE.replace("[15.0]", "[-15.0]"))], "spans[0]"),
+        (["run", "--bridge", bridge(GOOD_BRIDGE.replace("[15.0]", "[15.2]"))], "span 1"),
+        (["run", "--bridge", bridge(GOOD_BRIDGE.replace("[15.0]", "[-15.0]"))], "span 1"),
         (["run", "--bridge", bridge(GOOD_BRIDGE.replace("E = 35e9", "E = 0"))], "E"),
         (["run", "--bridge", bridge(GOOD_BRIDGE.replace("I = 0.5273", "I = -1"))], "I"),
         (["run", "--bridge", bridge(GOOD_BRIDGE.replace("28125.0", "0.0"))], "mass_per_length"),
@@ -208,6 +236,13 @@ def bad_inputs(tmp_path):
         (["run", "--bump", "0.05", "1", "--roughness", "C"], "roughness: --roughness applies only to a random road, not with --bump"),
         (["run", "--ramp", "0.05", "1", "--seed", "4"], "seed: --seed applies only to a random road, not with --ramp"),
         (["run", "--integrator", "newmark", "--theta", "1.4"], "theta: --theta applies only with --integrator wilson"),
+        # bodies, axles and spans are counted from 1, as `body = 1` in the TOML and the reports do
+        (["run", "--vehicle", vehicle(ONE_AXLE_BODY)], "body 1: a body needs at least two axles to fix its pitch, got 1"),
+        (["run", "--vehicle", vehicle(TWO_AXLES.replace("tyre_stiffness = 2e6", "tyre_stiffness = -1"))],
+         "axle 2: tyre_stiffness: must be > 0"),
+        (["run", "--vehicle", vehicle(TWO_AXLES.replace("body = 1\nstatic_load = 1.2e5", "body = 2\nstatic_load = 1.2e5"))],
+         "axle 2: body: must be a body number 1..1, got 2"),
+        (["run", "--bridge", bridge(GOOD_BRIDGE.replace("[15.0]", "[15.0, 15.2]"))], "span 2: 15.2 m is not a whole multiple"),
     ]
     return cases
 

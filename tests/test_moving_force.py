@@ -1,4 +1,5 @@
-"""A constant force crossing a simply supported beam: FE + time stepping vs Frýba's modal series.
+"""A constant force crossing a simply supported beam: FE + time stepping vs Frýba's modal series
+(engine.references, derived here; a sprung mass against an independent modal model at the end).
 
 Derivation of the reference (downward force P, w upward positive):
     μ w_tt + EI w_xxxx = −P δ(x − vt),   0 ≤ vt ≤ L,
@@ -13,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from engine import references
 from engine.bridge import Bridge, build_bridge_model
 from engine.integrators import newmark, wilson
 from engine.road import smooth_profile
@@ -30,22 +32,12 @@ def model():
     return build_bridge_model(Bridge(spans=(L,), element_length=0.5, damping_ratio=0.0))
 
 
-def _modal_terms(t, v, n_modes):
-    n = np.arange(1, n_modes + 1)[:, None]
-    wn = (n * np.pi / L) ** 2 * np.sqrt(EI / MU)
-    Om = n * np.pi * v / L
-    q = -(2 * P / (MU * L)) * (np.sin(Om * t) - (Om / wn) * np.sin(wn * t)) / (wn**2 - Om**2)
-    return n, q
-
-
 def fryba_midspan_deflection(t, v, n_modes=40):
-    n, q = _modal_terms(t, v, n_modes)
-    return np.sum(q * np.sin(n * np.pi / 2), axis=0)
+    return references.moving_force_midspan_deflection(t, v, P, L, EI, MU, n_modes)
 
 
 def fryba_midspan_moment(t, v, n_modes=400):
-    n, q = _modal_terms(t, v, n_modes)
-    return -EI * np.sum((n * np.pi / L) ** 2 * q * np.sin(n * np.pi / 2), axis=0)
+    return references.moving_force_midspan_moment(t, v, P, L, EI, MU, n_modes)
 
 
 def _run(model, v, integrator):
@@ -146,39 +138,6 @@ def test_midspan_moment_matches_fryba(model, v):
 # ---------------------------------------------------------------------------
 # a moving sprung mass: the coupling itself, against an independent modal model
 # ---------------------------------------------------------------------------
-def _sprung_mass_series(t, v, m, k, c, n_modes=9):
-    """Independent VBI model: exact sine modes of the beam (Galerkin), one sprung mass.
-
-    q̈_n + ω_n² q_n = −(2/(μL)) F φ_n(vt),   m ÿ = F − m g,
-    F = m g + k (w_v − y) + c (ẇ_v − ẏ)  (compression positive, smooth road, w_v = Σ q_n φ_n(vt),
-    ẇ_v = Σ q̇_n φ_n(vt), i.e. without the convective v·w' term, as in docs/model.md §4 / the paper).
-    Returns mid-span deflection, mass displacement and contact force at times t.
-    """
-    from scipy.integrate import solve_ivp
-
-    from engine.vehicle import GRAVITY
-
-    n = np.arange(1, n_modes + 1)
-    wn = (n * np.pi / L) ** 2 * np.sqrt(EI / MU)
-    Pm = m * GRAVITY
-
-    def forces(tt, z):
-        q, qd, y, yd = z[:n_modes], z[n_modes:2 * n_modes], z[-2], z[-1]
-        phi = np.sin(n * np.pi * v * tt / L)
-        return phi, k * (phi @ q - y) + c * (phi @ qd - yd)
-
-    def rhs(tt, z):
-        phi, dyn = forces(tt, z)
-        qdd = -wn**2 * z[:n_modes] - (2 / (MU * L)) * (Pm + dyn) * phi
-        return np.concatenate([z[n_modes:2 * n_modes], qdd, [z[-1], dyn / m]])
-
-    sol = solve_ivp(rhs, (0, t[-1]), np.zeros(2 * n_modes + 2), t_eval=t, rtol=1e-10, atol=1e-14,
-                    method="DOP853")
-    w_mid = np.sin(n * np.pi / 2) @ sol.y[:n_modes]
-    F = np.array([Pm + forces(tt, z)[1] for tt, z in zip(t, sol.y.T)])
-    return w_mid, sol.y[-2], F
-
-
 def test_sprung_mass_crossing_matches_independent_modal_model(model):
     from engine.vehicle import sprung_mass
 
@@ -189,7 +148,7 @@ def test_sprung_mass_crossing_matches_independent_modal_model(model):
                    approach=0.0, integrator=integ)
     on = run.front_position <= L
     t = run.time[on]
-    w_ref, y_ref, F_ref = _sprung_mass_series(t, v, m, k, c)
+    w_ref, y_ref, F_ref = references.sprung_mass_crossing(t, v, m, k, c, L, EI, MU)
     w = run.deflection[0, on, MID]
     peak = np.max(np.abs(w_ref))
     assert np.max(np.abs(w - w_ref)) < 0.01 * peak
