@@ -187,11 +187,17 @@ def paper_speeds() -> np.ndarray:
 def speed_range(text: str) -> np.ndarray:
     """Speeds (km/h) from ``"start:stop:step"``: start, start + step, … up to stop, stop always included.
 
-    A single number gives one speed; ``"paper"`` gives :func:`paper_speeds`. Raises :class:`InputError`
-    naming ``speeds``.
+    A single number gives one speed; ``"paper"`` gives :func:`paper_speeds`; a TOML array such as
+    ``"[40, 60, 80]"`` gives those speeds. Raises :class:`InputError` naming ``speeds``.
     """
     if str(text).strip().lower() == "paper":
         return paper_speeds()
+    if str(text).strip().startswith("["):
+        try:
+            listed = tomllib.loads(f"speeds = {text}")["speeds"]
+        except tomllib.TOMLDecodeError:
+            raise InputError(f"speeds: expected a list of km/h such as [40, 60, 80], got {text!r}") from None
+        return _speeds(listed)
     parts = str(text).split(":")
     try:
         numbers = [float(p) for p in parts]
@@ -216,10 +222,13 @@ def speed_range(text: str) -> np.ndarray:
 def _speeds(speeds_kmh) -> np.ndarray:
     if isinstance(speeds_kmh, str):
         return speed_range(speeds_kmh)
-    try:
-        speeds = np.asarray(speeds_kmh, dtype=float).reshape(-1)
-    except (TypeError, ValueError):
-        raise InputError(f"speeds: expected numbers in km/h, got {speeds_kmh!r}") from None
+    number = (int, float, np.integer, np.floating)
+    if isinstance(speeds_kmh, number) and not isinstance(speeds_kmh, bool):
+        speeds_kmh = [speeds_kmh]
+    listed = list(np.ravel(speeds_kmh)) if isinstance(speeds_kmh, (list, tuple, np.ndarray)) else None
+    if listed is None or not all(isinstance(v, number) and not isinstance(v, bool) for v in listed):
+        raise InputError(f"speeds: expected a list of numbers in km/h, got {speeds_kmh!r}")
+    speeds = np.asarray(listed, dtype=float).reshape(-1)
     if len(speeds) == 0:
         raise InputError("speeds: no speed given")
     if not np.all(np.isfinite(speeds)) or np.any(speeds <= 0):
@@ -547,6 +556,9 @@ def load_study(path: str | Path) -> StudySpec:
     speeds = data.get("speeds", PAPER_SPEEDS)
     if not isinstance(speeds, (str, list)):
         raise InputError(f"{where}: speeds must be \"start:stop:step\", \"paper\" or a list of km/h, got {speeds!r}")
+    if "theta" in data and data.get("integrator", "wilson") != "wilson":
+        raise InputError(f"{where}: theta applies only with integrator = \"wilson\", got integrator = "
+                         f"{data['integrator']!r}")
     modes = data.get("modes", DEFAULT_MODES)
     if isinstance(modes, bool) or not isinstance(modes, (str, int)):
         raise InputError(f"{where}: modes must be \"auto\", \"all\" or a whole number of modes, got {modes!r}")

@@ -85,30 +85,29 @@ def connect(address: str, timeout: float = DEFAULT_SCHEDULER_TIMEOUT):
 
 
 class _Progress:
-    """A tqdm bar on stderr: simulations done / total, ETA weighted by each unit's cost."""
+    """A tqdm bar on stderr counting simulations: ``simulations 59700/82400  72%|███  | 0:21 elapsed, about
+    0:08 left`` — the count and the percentage are both simulations; only the estimate of the time left
+    weights each unit by its cost (steps × profiles), since the slowest units run first."""
 
     def __init__(self, units, done: list[bool]) -> None:
         from tqdm import tqdm
 
         self.total_sims = sum(u.n_profiles for u in units)
-        self.done_sims = sum(u.n_profiles for u, d in zip(units, done) if d)
-        total_cost = sum(u.cost for u in units) or 1.0
-        self.scale = self.total_sims / total_cost  # cost → "equivalent simulations"
+        self.total_cost = sum(u.cost for u in units) or 1.0
         self.cost_done = sum(u.cost for u, d in zip(units, done) if d)
-        initial = self.cost_done * self.scale
-        self.bar = tqdm(total=self.total_sims, initial=initial, file=sys.stderr, unit="sim", dynamic_ncols=True,
-                        bar_format="{desc} {percentage:3.0f}%|{bar}| [{elapsed}<{remaining}]",
-                        desc=self._label(), smoothing=0.1)
-
-    def _label(self) -> str:
-        return f"simulations {self.done_sims}/{self.total_sims}"
+        self.cost_at_start = self.cost_done
+        self.bar = tqdm(total=self.total_sims, initial=sum(u.n_profiles for u, d in zip(units, done) if d),
+                        file=sys.stderr, dynamic_ncols=True, desc="", mininterval=0, miniters=1,
+                        bar_format="simulations {n}/{total} {percentage:3.0f}%|{bar}| {elapsed} elapsed{desc}")
 
     def __call__(self, unit, n_done: int, n_total: int) -> None:
-        self.done_sims += unit.n_profiles
-        self.bar.set_description_str(self._label(), refresh=False)
         self.cost_done += unit.cost
-        target = self.total_sims if self.done_sims >= self.total_sims else min(self.total_sims, self.cost_done * self.scale)
-        self.bar.update(target - self.bar.n)
+        computed = self.cost_done - self.cost_at_start
+        elapsed = self.bar.format_dict["elapsed"]
+        if computed > 0 and elapsed > 0:
+            left = (self.total_cost - self.cost_done) * elapsed / computed
+            self.bar.set_description_str(f", about {self.bar.format_interval(left)} left", refresh=False)
+        self.bar.update(unit.n_profiles)
 
     def close(self) -> None:
         self.bar.close()

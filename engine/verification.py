@@ -23,12 +23,18 @@ from .factors import amplification_factors, static_envelope
 from .integrators import wilson
 from .presets import load_bridge, load_vehicle
 from .road import RoadProfile, iso8608_profiles, smooth_profile
-from .simulate import Envelope, lift_off_intervals, path_extent, simulate, simulate_dense
+from .simulate import (
+    Envelope,
+    lift_off_intervals,
+    path_extent,
+    simulate,
+    simulate_dense,
+)
 from .vehicle import GRAVITY, moving_force, sprung_mass
 
 KMH = 1.0 / 3.6
 FORCE = 280e3                                   # N, the moving force of the Frýba cases
-SPRUNG = dict(m=20000.0, k=1.2632e7, c=50e3)    # kg, N/m, N·s/m: a 4 Hz oscillator, 20 t on a 422 t span
+SPRUNG = {"m": 20000.0, "k": 1.2632e7, "c": 50e3}  # kg, N/m, N·s/m: a 4 Hz oscillator, 20 t on a 422 t span
 
 
 @dataclass(frozen=True)
@@ -207,7 +213,7 @@ def _ballistic_flight() -> tuple[float, float]:
         30.0, 0.2
     axle = vehicle.axles[0]
     x0, x1 = path_extent(model.length, vehicle, speed, approach, 0.002)
-    x = np.linspace(x0, x1, int(round((x1 - x0) / 0.01)) + 1)
+    x = np.linspace(x0, x1, round((x1 - x0) / 0.01) + 1)
     road = RoadProfile(x, np.where(x < -20.0, 0.0, -height), np.zeros(1), label="step")
     run = simulate(model, vehicle, speed, road, approach, contact="unilateral")
     fall = height - axle.unsprung_mass * GRAVITY / axle.tyre_stiffness

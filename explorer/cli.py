@@ -21,103 +21,80 @@ from pathlib import Path
 
 from engine.errors import InputError
 from engine.integrators import WILSON_THETA
-from engine.road import ROUGHNESS_CLASSES
-from engine.scenario import DEFAULT_CONTACT, DEFAULT_MODES
 
-from .cli_values import integer, number
-
-DEFAULT_BRIDGE = "continuous-2x15"
-DEFAULT_VEHICLE = "2-axle"
-DEFAULT_SPEED_KMH = "80"
-DEFAULT_ROUGHNESS = "B"
-DEFAULT_SEED = "1"
-
-
-class _Parser(argparse.ArgumentParser):
-    """argparse with one-line errors and exit status 2."""
-
-    def error(self, message: str) -> None:  # type: ignore[override]
-        raise InputError(message)
-
-
-def solver_options(p: argparse.ArgumentParser) -> None:
-    """``--modes`` and ``--contact`` (run, sweep, study, explore)."""
-    p.add_argument("--modes", default=DEFAULT_MODES, metavar="all|auto|N",
-                   help="bridge modes integrated, the rest by static correction: all, auto (modes below the "
-                        "time step's Nyquist frequency 1/(2 dt)) or a number (default %(default)s)")
-    p.add_argument("--contact", default=DEFAULT_CONTACT, metavar="bilateral|unilateral",
-                   help="tyre contact: bilateral (the paper's linear tyre, may pull) or unilateral (wheels lift "
-                        "off) (default %(default)s)")
-
+from .cli_options import (DEFAULT_ROUGHNESS, DEFAULT_SEED, DEFAULT_SPEED_KMH, Parser, integrator_options,
+                          roughness_option, scenario_options, solver_options, subcommand, version)
+from .cli_values import integer, number, only_with
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="vbi", description="Vehicle–bridge interaction: coupled dynamics and amplification factors.")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    parser = Parser(prog="vbi", description="Vehicle–bridge interaction: coupled dynamics and amplification "
+                                             "factors of sagging and hogging moments (docs/model.md).")
+    parser.add_argument("--version", action="version", version=f"vbi {version()}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
 
-    def scenario_options(p: argparse.ArgumentParser) -> None:
-        p.add_argument("--bridge", default=DEFAULT_BRIDGE, help="preset name or bridge TOML file (default %(default)s)")
-        p.add_argument("--vehicle", default=DEFAULT_VEHICLE, help="preset name or vehicle TOML file (default %(default)s)")
-
-    info = sub.add_parser("info", help="natural frequencies and static maxima of a bridge and a vehicle")
+    info = subcommand(sub, "info", "natural frequencies and static maxima of a bridge and a vehicle",
+                      "The static maxima are the largest static moments at the reference sections (mid-spans C1, "
+                      "C2, ...; internal supports B1, ...) over every position of the vehicle.")
     scenario_options(info)
     info.add_argument("--json", action="store_true", help="print one JSON object")
 
-    run = sub.add_parser("run", help="simulate one crossing and report amplification factors")
+    run = subcommand(sub, "run", "simulate one crossing and report amplification factors",
+                     "The vehicle starts --approach m before the bridge on a random ISO 8608 road (or a bump, "
+                     "ramp or profile file) and drives at a constant speed until its last axle has left the "
+                     "bridge.")
     scenario_options(run)
-    run.add_argument("--speed", default=DEFAULT_SPEED_KMH, help="vehicle speed in km/h (default %(default)s)")
-    run.add_argument("--roughness", help=f"ISO 8608 class of the random road: {', '.join(ROUGHNESS_CLASSES)} "
-                                         f"(default {DEFAULT_ROUGHNESS})")
-    run.add_argument("--seed", help=f"random seed of the road profile (default {DEFAULT_SEED})")
-    run.add_argument("--profile", help="road profile CSV (x m, height m; x = 0 at the bridge's left end)")
+    run.add_argument("--speed", default=DEFAULT_SPEED_KMH, metavar="KMH", help="vehicle speed in km/h (default %(default)s)")
+    roughness_option(run, None, "ISO 8608 class of the random road")
+    run.add_argument("--seed", metavar="N", help=f"random seed of the road profile (default {DEFAULT_SEED})")
+    run.add_argument("--profile", metavar="FILE.csv",
+                     help="road profile CSV (x m, height m; x = 0 at the bridge's left end)")
     run.add_argument("--bump", nargs=2, metavar=("HEIGHT", "LENGTH"),
                      help="deterministic (1-cos) bump of HEIGHT m over LENGTH m instead of a random road")
     run.add_argument("--ramp", nargs=2, metavar=("HEIGHT", "LENGTH"),
                      help="deterministic ramp rising HEIGHT m over LENGTH m instead of a random road")
     run.add_argument("--shape-at", metavar="X_M", help="x (m) where --bump/--ramp starts (default 0)")
-    run.add_argument("--approach", default="100", help="road length before the bridge in m (default %(default)s)")
-    run.add_argument("--dt", default="0.002", help="time step in s (default %(default)s)")
-    run.add_argument("--integrator", default="wilson", help="wilson or newmark (default %(default)s)")
-    run.add_argument("--theta", help=f"Wilson θ >= 1.37, with --integrator wilson (default {WILSON_THETA})")
+    run.add_argument("--approach", default="100", metavar="M", help="road length before the bridge in m (default %(default)s)")
+    integrator_options(run)
     solver_options(run)
     run.add_argument("--json", action="store_true", help="print one JSON object")
-    run.add_argument("--out", help="write the time histories to FILE.csv or FILE.npz")
-    run.add_argument("--rrd", help="write a rerun recording (histories, 3D beam, factors) to FILE.rrd")
+    run.add_argument("--out", metavar="FILE.csv|FILE.npz", help="write the time histories to a CSV or NPZ file")
+    run.add_argument("--rrd", metavar="FILE.rrd", help="write a rerun recording (histories, 3D beam, factors)")
 
     from . import studies
 
-    studies.add_parsers(sub, scenario_options, solver_options)
+    studies.add_parsers(sub)
 
-    bench = sub.add_parser("bench", help="measure the engine's speed")
+    bench = subcommand(sub, "bench", "measure the engine's speed",
+                       "Times whole jobs (model, road, integration, factors) on this machine: single crossings, "
+                       "or with --study the whole paper study.")
     bench.add_argument("--json", action="store_true", help="print one JSON object")
-    bench.add_argument("--repeat", help="repetitions per case, median reported (default 7; not with --study)")
+    bench.add_argument("--repeat", metavar="N", help="repetitions per case, median reported (default 7; not with --study)")
     bench.add_argument("--study", action="store_true", help="time the whole paper study instead (vbi study --paper)")
-    bench.add_argument("--workers", help="with --study: local worker processes (default auto: the cores)")
-    bench.add_argument("--profiles", help="with --study: profiles per speed (default: the paper's 100)")
-    bench.add_argument("--speeds", help="with --study: START:STOP:STEP km/h or 'paper' (default: the paper's grid, 104 speeds)")
+    bench.add_argument("--workers", metavar="N|auto", help="with --study: local worker processes (default auto: the cores)")
+    bench.add_argument("--profiles", metavar="N", help="with --study: profiles per speed (default: the paper's 100)")
+    bench.add_argument("--speeds", metavar="START:STOP:STEP|KMH|paper",
+                       help="with --study: km/h, a range (stop included), one speed or the paper's grid of 104 "
+                            "speeds (default paper)")
     bench.add_argument("--explorer", action="store_true",
                        help="also time the explorer: control change to new run, frame rate with 5 clients")
     bench.add_argument("--startup", action="store_true",
                        help="also time whole `vbi run` processes with a cold and a warm compile cache")
 
-    verify = sub.add_parser("verify", help="check the engine against closed forms and independent solutions",
-                            description="Run the verification cases (closed-form frequencies and influence lines, "
-                                        "Frýba's moving-force series, an independent sprung-mass solution, the dense "
-                                        "solver, crawl → DAF 1, a ballistic lift-off) and print one table; exit "
-                                        "status 1 if any case fails.")
+    verify = subcommand(sub, "verify", "check the engine against closed forms and independent solutions",
+                        "Runs the verification cases (closed-form frequencies and influence lines, Frýba's "
+                        "moving-force series, an independent sprung-mass solution, the dense solver, crawl → DAF 1, "
+                        "a ballistic lift-off) and prints one table; exit status 1 if any case fails.")
     verify.add_argument("--json", action="store_true", help="print one JSON object {\"cases\": [...]}")
 
-    explore = sub.add_parser("explore", help="interactive 3D explorer in the browser (viser)")
-    explore.add_argument("--host", default="127.0.0.1", help="address to bind (default %(default)s)")
-    explore.add_argument("--port", default="8080", help="port (default %(default)s; the next free one if taken)")
-    explore.add_argument("--output-dir", default="./recordings", help="folder for saved recordings (default %(default)s)")
+    explore = subcommand(sub, "explore", "interactive 3D explorer in the browser (viser)",
+                         "Serves the explorer and prints its URL; every browser tab gets its own session.")
+    explore.add_argument("--host", default="127.0.0.1", metavar="ADDRESS", help="address to bind (default %(default)s)")
+    explore.add_argument("--port", default="8080", metavar="PORT",
+                         help="port (default %(default)s; the next free one if taken)")
+    explore.add_argument("--output-dir", default="./recordings", metavar="DIR",
+                         help="folder for saved recordings (default %(default)s)")
     solver_options(explore)
     return parser
-
-
-def _only_with(args: argparse.Namespace, name: str, applies: bool, where: str) -> None:
-    """An option given where it does not apply is an error naming it (never silently ignored)."""
-    if not applies and getattr(args, name.replace("-", "_")) not in (None, False):
-        raise InputError(f"{name}: --{name} applies only {where}")
 
 
 def _scenario(args: argparse.Namespace):
@@ -132,10 +109,10 @@ def _scenario(args: argparse.Namespace):
     chosen = [name for name in ("profile", "bump", "ramp") if getattr(args, name)]
     if len(chosen) > 1:
         raise InputError(f"{chosen[1]}: choose only one of --profile, --bump, --ramp")
-    _only_with(args, "shape-at", bool(args.bump or args.ramp), "with --bump or --ramp")
+    only_with(args, "shape-at", bool(args.bump or args.ramp), "with --bump or --ramp")
     for name in ("roughness", "seed"):
-        _only_with(args, name, not chosen, f"to a random road, not with --{chosen[0]}" if chosen else "")
-    _only_with(args, "theta", args.integrator == "wilson", "with --integrator wilson")
+        only_with(args, name, not chosen, f"to a random road, not with --{chosen[0]}" if chosen else "")
+    only_with(args, "theta", args.integrator == "wilson", "with --integrator wilson")
     if args.profile:
         if not Path(args.profile).is_file():
             raise InputError(f"profile: file {args.profile!r} does not exist")
@@ -229,9 +206,9 @@ def cmd_bench(args: argparse.Namespace) -> int:
     from . import bench
 
     for name in ("workers", "profiles", "speeds"):
-        _only_with(args, name, args.study, "with --study")
+        only_with(args, name, args.study, "with --study")
     for name in ("repeat", "explorer", "startup"):
-        _only_with(args, name, not args.study, "without --study (it times the single crossings)")
+        only_with(args, name, not args.study, "without --study (it times the single crossings)")
     if args.study:
         results = bench.run_study_benchmark(args.workers or "auto", args.profiles, args.speeds)
         print(json.dumps(results, indent=2) if args.json else bench.format_study_text(results))

@@ -1,6 +1,7 @@
 """Values from the command line and the machine, shared by the ``vbi`` subcommands.
 
-Numbers are parsed with a one-line :class:`engine.errors.InputError` naming the option.
+Numbers are parsed with a one-line :class:`engine.errors.InputError` naming the option, and an
+option that does not apply to the others given is refused the same way (:func:`only_with`).
 """
 
 from __future__ import annotations
@@ -28,6 +29,13 @@ def integer(field: str, text: str) -> int:
         return int(text)
     except (TypeError, ValueError):
         raise InputError(f"{field}: must be an integer, got {text!r}") from None
+
+
+def only_with(args, name: str, applies: bool, where: str) -> None:
+    """An option given where it does not apply is an error naming it (never silently ignored):
+    ``--name`` was given (not None/False) but ``applies`` is false; ``where`` says when it does."""
+    if not applies and getattr(args, name.replace("-", "_")) not in (None, False):
+        raise InputError(f"{name}: --{name} applies only {where}")
 
 
 def cpu_name() -> str:

@@ -17,11 +17,14 @@ from pathlib import Path
 
 from engine.errors import InputError
 from engine.integrators import WILSON_THETA
-from engine.road import ROUGHNESS_CLASSES
+
+from .cli_options import integrator_options, roughness_option, scenario_options, solver_options, subcommand
+from .cli_values import only_with
 
 DEFAULT_SPEEDS = "paper"
 DEFAULT_PROFILES = "100"
 UNITS_FOLDER = "units"
+DEFAULT_SCHEDULER_TIMEOUT = "10"
 
 
 def _cores() -> int:
@@ -34,43 +37,53 @@ def add_execution_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--workers", default="auto", metavar="N|auto",
                    help="local worker processes; auto: the cores available (%(cores)s here), small jobs in this "
                         "process (default %(default)s)".replace("%(cores)s", str(_cores())))
-    p.add_argument("--scheduler", help="address of a running Dask scheduler, e.g. tcp://127.0.0.1:8786")
-    p.add_argument("--scheduler-timeout", default="10", help="seconds to wait for the scheduler (default %(default)s)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="address of a running Dask scheduler, e.g. tcp://127.0.0.1:8786")
+    p.add_argument("--scheduler-timeout", metavar="S",
+                   help=f"with --scheduler: seconds to wait for it (default {DEFAULT_SCHEDULER_TIMEOUT})")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--resume", action="store_true", help="skip work units already saved in OUT/units/")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--rrd", help="also save mean ± std of every factor versus speed as a rerun recording FILE.rrd")
+    p.add_argument("--rrd", metavar="FILE.rrd",
+                   help="also save mean ± std of every factor versus speed as a rerun recording")
     p.add_argument("--record-critical", metavar="DIR",
                    help="for every factor, re-run the worst profile at its critical speed and save its "
                         "rerun recording in DIR (created if missing)")
 
 
-def add_parsers(sub, scenario_options, solver_options) -> None:
+SPEEDS_HELP = ("km/h: START:STOP:STEP (STOP included), one number (one speed), a TOML-style list such as "
+               "'[40, 60, 80]', or paper: 10 km/h, the multiples of 1.08 km/h from 10.8 to 119.88, and 120")
+
+
+def add_parsers(sub) -> None:
     """Add ``sweep`` and ``study`` to the ``vbi`` subcommands."""
-    sweep = sub.add_parser("sweep", help="speed sweep of one bridge, vehicle and road class over random profiles")
+    sweep = subcommand(sub, "sweep", "speed sweep of one bridge, vehicle and road class over random profiles",
+                       "The same --profiles random ISO 8608 profiles are crossed at every speed; per speed it "
+                       "reports the mean and std of every factor, per factor its critical speed.")
     scenario_options(sweep)
-    sweep.add_argument("--roughness", default="B", help=f"ISO 8608 class: {', '.join(ROUGHNESS_CLASSES)} (default %(default)s)")
-    sweep.add_argument("--speeds", default=DEFAULT_SPEEDS,
-                       help="START:STOP:STEP in km/h (stop included), one speed, or paper: 10 km/h, the multiples "
-                            "of 1.08 km/h from 10.8 to 119.88, and 120 (default %(default)s)")
-    sweep.add_argument("--profiles", default=DEFAULT_PROFILES, help="random profiles per speed (default %(default)s)")
-    sweep.add_argument("--seed", default="1", help="random seed of the profiles (default %(default)s)")
-    sweep.add_argument("--approach", default="100", help="road before the bridge in m (default %(default)s)")
-    sweep.add_argument("--dt", default="0.002", help="time step in s (default %(default)s)")
-    sweep.add_argument("--integrator", default="wilson", help="wilson or newmark (default %(default)s)")
-    sweep.add_argument("--theta", default=str(WILSON_THETA), help="Wilson θ >= 1.37 (default %(default)s)")
+    roughness_option(sweep, "B", "ISO 8608 class of the random roads")
+    sweep.add_argument("--speeds", default=DEFAULT_SPEEDS, metavar="START:STOP:STEP|KMH|LIST|paper",
+                       help=f"{SPEEDS_HELP} (default %(default)s)")
+    sweep.add_argument("--profiles", default=DEFAULT_PROFILES, metavar="N",
+                       help="random profiles per speed (default %(default)s)")
+    sweep.add_argument("--seed", default="1", metavar="N", help="random seed of the profiles (default %(default)s)")
+    sweep.add_argument("--approach", default="100", metavar="M", help="road before the bridge in m (default %(default)s)")
+    integrator_options(sweep)
     solver_options(sweep)
-    sweep.add_argument("--out", help="folder for the CSV tables and the resume store (created if missing)")
+    sweep.add_argument("--out", metavar="DIR", help="folder for the CSV tables and the resume store (created if missing)")
     add_execution_options(sweep)
 
-    study = sub.add_parser("study", help="a whole study: bridges x vehicles x classes x speeds x profiles")
+    study = subcommand(sub, "study", "a whole study: bridges x vehicles x classes x speeds x profiles",
+                       "The published study (--paper) or your own (--config FILE.toml), with a report, tables, "
+                       "figures and a resume store in --out DIR.")
     which = study.add_mutually_exclusive_group()
     which.add_argument("--paper", action="store_true", help="the published study (docs/model.md §6)")
-    which.add_argument("--config", help="a study TOML file (bridges, vehicles, classes, speeds, profiles, ...)")
-    study.add_argument("--out", help="folder for the report, tables, figures and resume store (required)")
-    study.add_argument("--speeds", help="override the speeds: START:STOP:STEP in km/h")
-    study.add_argument("--profiles", help="override the number of profiles per speed")
-    study.add_argument("--seed", help="override the random seed")
+    which.add_argument("--config", metavar="FILE.toml",
+                       help="a study TOML file (bridges, vehicles, classes, speeds, profiles, ...)")
+    study.add_argument("--out", metavar="DIR", help="folder for the report, tables, figures and resume store (required)")
+    study.add_argument("--speeds", metavar="START:STOP:STEP|KMH|LIST|paper", help=f"override the speeds, {SPEEDS_HELP}")
+    study.add_argument("--profiles", metavar="N", help="override the number of profiles per speed")
+    study.add_argument("--seed", metavar="N", help="override the random seed")
     study.add_argument("--modes", metavar="all|auto|N", help="override the bridge modes integrated (default auto)")
     study.add_argument("--contact", metavar="bilateral|unilateral", help="override the tyre contact (default bilateral)")
     add_execution_options(study)
@@ -100,6 +113,7 @@ def _execution(args: argparse.Namespace):
     from engine.study_exec import check_workers, connect
 
     workers = check_workers(args.workers)
+    only_with(args, "scheduler-timeout", args.scheduler is not None, "with --scheduler")
     if args.scheduler is None:
         return args.workers if str(args.workers).strip().lower() == "auto" else workers, None
     if str(args.workers).strip().lower() == "auto":
@@ -110,7 +124,7 @@ def _execution(args: argparse.Namespace):
 
 
 def _scheduler_timeout(args: argparse.Namespace) -> float:
-    timeout = _number("scheduler-timeout", args.scheduler_timeout)
+    timeout = _number("scheduler-timeout", args.scheduler_timeout or DEFAULT_SCHEDULER_TIMEOUT)
     if timeout <= 0:
         raise InputError(f"scheduler-timeout: must be > 0 s, got {args.scheduler_timeout!r}")
     return timeout
@@ -174,10 +188,11 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     bridge, vehicle = load_bridge(args.bridge), load_vehicle(args.vehicle)
     from engine.study import speed_range
 
+    only_with(args, "theta", args.integrator == "wilson", "with --integrator wilson")
     speeds = speed_range(args.speeds)
     units = sweep_units(bridge, vehicle, args.roughness, speeds, _number("profiles", args.profiles, int),
                         _number("seed", args.seed, int), _number("approach", args.approach),
-                        _number("dt", args.dt), args.integrator, _number("theta", args.theta), args.modes,
+                        _number("dt", args.dt), args.integrator, _number("theta", args.theta or str(WILSON_THETA)), args.modes,
                         args.contact)
     out = _out_folder(args.out, required=False)
     if args.resume and out is None:

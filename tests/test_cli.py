@@ -278,3 +278,40 @@ def test_non_finite_result_fails_loudly(capsys, monkeypatch):
     status, out, err = run_cli(capsys, "run", *FAST, "--json")
     assert status == 1 and out == ""
     assert "NaN" in err and "Traceback" not in err
+
+
+def test_version(capsys):
+    import importlib.metadata
+
+    with pytest.raises(SystemExit) as stop:
+        main(["--version"])
+    assert stop.value.code == 0
+    assert capsys.readouterr().out == f"vbi {importlib.metadata.version('vbi-explorer')}\n"
+
+
+def _subparsers():
+    from explorer.cli import build_parser
+
+    return build_parser()._subparsers._group_actions[0].choices
+
+
+def test_every_subcommand_has_a_description_and_every_value_a_meaningful_metavar():
+    subparsers = _subparsers()
+    assert set(subparsers) == {"info", "run", "sweep", "study", "bench", "verify", "explore"}
+    for name, parser in subparsers.items():
+        assert parser.description and len(parser.description) > 40, name
+        for action in parser._actions:
+            if action.option_strings and action.nargs != 0:
+                # argparse's fallback metavar is the option's name in capitals (--shape-at SHAPE_AT)
+                assert action.metavar is not None or action.choices is not None, (name, action.option_strings)
+
+
+def test_roughness_and_integrator_list_their_choices_and_accept_any_case(capsys):
+    for name in ("run", "sweep"):
+        options = {o: a for a in _subparsers()[name]._actions for o in a.option_strings}
+        assert list(options["--roughness"].choices) == ["smooth", "A", "B", "C", "D", "E"]
+        assert list(options["--integrator"].choices) == ["wilson", "newmark"]
+    status, out, err = run_cli(capsys, "run", *FAST, "--roughness", "c", "--json")
+    assert status == 0 and json.loads(out)["scenario"]["road"].startswith("ISO 8608 class C")
+    status, out, err = run_cli(capsys, "run", "--integrator", "euler")
+    assert status == 2 and err == "vbi: error: integrator: unknown value 'euler' (choose from wilson, newmark)\n"

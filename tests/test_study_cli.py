@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import re
 import os
 import signal
 import subprocess
@@ -95,6 +96,18 @@ def test_progress_bar_on_stderr_unless_quiet(capsys):
     assert status == 0 and "simulations 4/4" in err and "100%" in err
     status, out, err = run_cli(capsys, "sweep", *SMALL)
     assert status == 0 and err == ""
+
+
+def test_progress_bar_count_and_percentage_are_both_simulations(capsys):
+    """Units of unequal cost (40 vs 120 km/h, 3 profiles each): every frame's percentage is its count's."""
+    status, out, err = run_cli(capsys, "sweep", "--speeds", "40:120:40", "--profiles", "3", "--approach", "2",
+                               "--workers", "1")
+    assert status == 0
+    frames = re.findall(r"simulations (\d+)/(\d+) +(\d+)%", err)
+    assert [(int(a), int(b)) for a, b, _ in frames][-1] == (9, 9) and len(frames) >= 4
+    for done, total, percent in frames:
+        assert abs(int(percent) - 100 * int(done) / int(total)) <= 0.5, (done, total, percent)
+    assert "left" in err.replace("\r", "\n").splitlines()[-1]
 
 
 def test_results_are_identical_with_1_or_2_workers_and_on_a_dask_cluster(capsys, tmp_path):
@@ -243,7 +256,7 @@ def test_study_overrides_reduce_the_paper_study(capsys, tmp_path):
     (["sweep", "--speeds", "fast"], "speeds: expected START:STOP:STEP"),
     (["sweep", "--profiles", "0"], "profiles: must be an integer >= 1, got 0"),
     (["sweep", "--profiles", "-4"], "profiles: must be an integer >= 1, got -4"),
-    (["sweep", "--roughness", "F"], "roughness: unknown class 'F'"),
+    (["sweep", "--roughness", "F"], "roughness: unknown value 'F' (choose from smooth, A, B, C, D, E)"),
     (["sweep", "--workers", "0"], "workers: must be an integer >= 1"),
     (["sweep", "--resume"], "resume: needs --out DIR"),
     (["sweep", "--scheduler", "tcp://127.0.0.1:9", "--scheduler-timeout", "0.5"], "scheduler: cannot reach"),
@@ -252,6 +265,10 @@ def test_study_overrides_reduce_the_paper_study(capsys, tmp_path):
     (["study", "--paper", "--speeds", "1:2:3:4"], "speeds: expected START:STOP:STEP"),
     (["study", "--paper", "--scheduler", "tcp://127.0.0.1:9", "--scheduler-timeout", "0.5"], "scheduler: cannot reach"),
     (["study"], "study: choose --paper or --config"),
+    (["sweep", "--integrator", "newmark", "--theta", "1.4"], "theta: --theta applies only with --integrator wilson"),
+    (["sweep", "--scheduler-timeout", "5"], "scheduler-timeout: --scheduler-timeout applies only with --scheduler"),
+    (["study", "--paper", "--scheduler-timeout", "5"],
+     "scheduler-timeout: --scheduler-timeout applies only with --scheduler"),
     (["sweep", "--modes", "0"], "modes: must be >= 1, got 0"),
     (["sweep", "--modes", "abc"], "modes: must be all, auto or a whole number of modes >= 1, got 'abc'"),
     (["sweep", "--contact", "sticky"], "contact: unknown model 'sticky'"),
@@ -266,6 +283,17 @@ def test_bad_input_is_one_line_exit_2_and_nothing_written(capsys, tmp_path, argv
     assert status == 2
     assert err.startswith("vbi: error: ") and message in err and err.count("\n") == 1, err
     assert not out.exists() and stdout == ""
+
+
+def test_study_toml_with_theta_for_newmark_is_rejected(capsys, tmp_path):
+    config = tmp_path / "newmark.toml"
+    config.write_text('bridges = ["continuous-2x15"]\nvehicles = ["2-axle"]\nclasses = ["A"]\n'
+                      'integrator = "newmark"\ntheta = 1.4\n')
+    status, out, err = run_cli(capsys, "study", "--config", str(config), "--out", str(tmp_path / "o"))
+    assert status == 2 and out == ""
+    assert err == ("vbi: error: study newmark.toml: theta applies only with integrator = \"wilson\", "
+                   "got integrator = 'newmark'\n")
+    assert not (tmp_path / "o").exists()
 
 
 def test_study_toml_with_an_unknown_key_is_rejected_before_anything_is_written(capsys, tmp_path):

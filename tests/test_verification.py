@@ -57,5 +57,5 @@ def test_a_non_finite_result_is_an_error_not_a_row(monkeypatch, capsys):
     assert main(["verify"]) == 1
     captured = capsys.readouterr()
     assert captured.out == ""
-    assert captured.err.strip().splitlines() == ["vbi: error: broken: the result contains NaN or inf "
-                                                 "(numerically unstable run)"]
+    assert captured.err.strip().splitlines() == [("vbi: error: broken: the result contains NaN or inf "
+                                                  "(numerically unstable run)")]

@@ -1,0 +1,82 @@
+"""The options the ``vbi`` subcommands share, and the parser that turns argparse's errors into the
+project's one-line ``<option>: <problem>`` form (exit status 2)."""
+
+from __future__ import annotations
+
+import argparse
+import importlib.metadata
+import re
+
+from engine.errors import InputError
+from engine.integrators import METHODS, WILSON_THETA
+from engine.road import ROUGHNESS_CLASSES
+from engine.scenario import DEFAULT_CONTACT, DEFAULT_MODES
+
+DEFAULT_BRIDGE = "continuous-2x15"
+DEFAULT_VEHICLE = "2-axle"
+DEFAULT_SPEED_KMH = "80"
+DEFAULT_ROUGHNESS = "B"
+DEFAULT_SEED = "1"
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with one-line errors ``<option>: <problem>`` and exit status 2."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        choice = re.match(r"argument (?:--)?([\w-]+)(?:/\S+)?: invalid choice: (.+?) \(choose from (.+)\)$", message)
+        if choice:
+            name, value, choices = choice.groups()
+            raise InputError(f"{name}: unknown value {value} (choose from {choices.replace(chr(39), '')})")
+        named = re.match(r"argument (?:--)?([\w-]+)(?:/\S+)?: (.*)$", message)
+        raise InputError(f"{named.group(1)}: {named.group(2)}" if named else message)
+
+
+def _roughness_name(text: str) -> str:
+    """A roughness class as its canonical name (``b`` → ``B``); argparse then checks the choices."""
+    return "smooth" if text.strip().lower() == "smooth" else text.strip().upper()
+
+
+def scenario_options(p: argparse.ArgumentParser) -> None:
+    """``--bridge`` and ``--vehicle`` (info, run, sweep)."""
+    p.add_argument("--bridge", default=DEFAULT_BRIDGE, metavar="PRESET|FILE.toml",
+                   help="preset name or bridge TOML file (default %(default)s)")
+    p.add_argument("--vehicle", default=DEFAULT_VEHICLE, metavar="PRESET|FILE.toml",
+                   help="preset name or vehicle TOML file (default %(default)s)")
+
+
+def solver_options(p: argparse.ArgumentParser) -> None:
+    """``--modes`` and ``--contact`` (run, sweep, study, explore)."""
+    p.add_argument("--modes", default=DEFAULT_MODES, metavar="all|auto|N",
+                   help="bridge modes integrated, the rest by static correction: all, auto (modes below the "
+                        "time step's Nyquist frequency 1/(2 dt)) or a number (default %(default)s)")
+    p.add_argument("--contact", default=DEFAULT_CONTACT, metavar="bilateral|unilateral",
+                   help="tyre contact: bilateral (the paper's linear tyre, may pull) or unilateral (wheels lift "
+                        "off) (default %(default)s)")
+
+
+def version() -> str:
+    """The installed package's version."""
+    try:
+        return importlib.metadata.version("vbi-explorer")
+    except importlib.metadata.PackageNotFoundError:     # pragma: no cover - run from a source tree
+        return "unknown (not installed)"
+
+
+def subcommand(sub, name: str, summary: str, details: str = "") -> argparse.ArgumentParser:
+    """A subcommand whose ``--help`` starts with ``summary`` (the line ``vbi --help`` lists) and ``details``."""
+    return sub.add_parser(name, help=summary, description=f"{summary[0].upper()}{summary[1:]}. {details}".strip())
+
+
+def roughness_option(p: argparse.ArgumentParser, default: str | None, what: str) -> None:
+    """``--roughness`` with the ISO 8608 classes as argparse choices (case-insensitive)."""
+    shown = default or DEFAULT_ROUGHNESS
+    p.add_argument("--roughness", default=default, type=_roughness_name, choices=ROUGHNESS_CLASSES,
+                   help=f"{what} (default {shown})")
+
+
+def integrator_options(p: argparse.ArgumentParser) -> None:
+    """``--dt``, ``--integrator`` (argparse choices) and ``--theta`` (run, sweep)."""
+    p.add_argument("--dt", default="0.002", metavar="S", help="time step in s (default %(default)s)")
+    p.add_argument("--integrator", default="wilson", choices=METHODS,
+                   help="wilson (Wilson-θ) or newmark (average acceleration) (default %(default)s)")
+    p.add_argument("--theta", metavar="THETA", help=f"Wilson θ >= 1.37, with --integrator wilson (default {WILSON_THETA})")
