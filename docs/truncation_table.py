@@ -5,8 +5,8 @@ and B, at five speeds from 10 to 120 km/h.
     python docs/truncation_table.py [--profiles 100]
 
 Prints a Markdown table: per bridge and truck, the largest |factor(cut-off) − factor(all modes)| over
-every factor, profile, class and speed. Not part of the tests (tests/test_modal.py checks the same on
-six profiles).
+every factor, profile, class and speed. tests/test_readme.py runs it and compares the table with the
+README's (tests/test_modal.py checks the same on six profiles).
 """
 
 from __future__ import annotations

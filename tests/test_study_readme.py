@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import re
 from pathlib import Path
 
 import numpy as np
 
+import readme_examples as rx
 from engine.presets import load_bridge, load_vehicle
 from engine.study import sweep_speed
 
@@ -18,15 +18,16 @@ def studies_section() -> str:
     return text[text.index("\n## Studies\n"):text.index("\n## ", text.index("\n## Studies\n") + 5)]
 
 
-def test_studies_example_runs_and_prints_the_critical_speed(capsys):
-    blocks = re.findall(r"```python\n(.*?)```", studies_section(), re.S)
+def test_studies_example_is_the_engines_sweep():
+    """The Python example of the Studies section (its printed output is compared in test_readme.py):
+    its sweep is made of the work units a sweep runs."""
+    blocks = [b for b in rx.blocks(studies_section()) if b.language == "pycon"]
     assert len(blocks) == 1
     namespace: dict = {}
-    exec(compile(blocks[0], "README.md", "exec"), namespace)
-    first_line = capsys.readouterr().out.splitlines()[0]
+    failures, report = rx.run_pycon(blocks[0], namespace)
+    assert failures == 0, report
     result = namespace["result"]
     c = result.critical("HDAF")
-    assert first_line == f"HDAF: highest mean {c.mean:.3f} (std {c.std:.3f}) at {c.speed_kmh:g} km/h"
     assert result.speeds_kmh.tolist() == [60.0, 80.0, 100.0] and result.values["HDAF"].shape == (3, 4)
     # the sweep's numbers are those of the work unit at that speed
     unit = sweep_speed(load_bridge("continuous-2x15"), load_vehicle("2-axle"), "B", c.speed_kmh, 4, approach=10.0)
