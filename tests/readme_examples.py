@@ -154,4 +154,5 @@ def run_pycon(block: Block, globs: dict) -> tuple[int, str]:
     report: list[str] = []
     runner = doctest.DocTestRunner(optionflags=doctest.ELLIPSIS)
     runner.run(test, out=report.append, clear_globs=False)
+    globs.update(test.globs)                 # DocTest ran on a copy
     return runner.failures, "".join(report)
