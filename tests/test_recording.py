@@ -480,16 +480,21 @@ def test_vbi_sweep_bad_recording_paths(capsys, tmp_path, option, value, message)
 # the README's example
 # ---------------------------------------------------------------------------
 def test_readme_rerun_example(tmp_path, monkeypatch):
-    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
+    """The Python example of the Rerun section (what it prints is compared in test_readme.py) writes
+    the recordings it names, and they hold what the README says."""
+    import readme_examples as rx
+
+    readme = rx.README.read_text()
     section = readme[readme.index("## Rerun recordings"):]
-    code = section[section.index("```py\n") + 6:section.index("```\n", section.index("```py\n") + 6)]
+    (block,) = [b for b in rx.blocks(section[:section.index("\n## ")]) if b.language == "pycon"]
     monkeypatch.chdir(tmp_path)
     namespace: dict = {}
-    exec(compile(code, "README.md", "exec"), namespace)
+    failures, report = rx.run_pycon(block, namespace)
+    assert failures == 0, report
     result = namespace["result"]
     assert (tmp_path / "sweep.rrd").is_file()
     names = sorted(p.name for p in (tmp_path / "recordings").iterdir())
-    assert names == sorted(p.name for p in namespace["paths"]) and len(names) == len(result.factor_names)
+    assert len(names) == len(result.factor_names) and all(f"recordings/{n}" in block.text for n in names)
     # the claims of the README text and the screenshot caption
     assert "continuous-2x15_5-axle_B_HDAF_120kmh.rrd" in names and "continuous-2x15_5-axle_B_SDAF1_90kmh.rrd" in names
     assert result.critical("HDAF").worst_profile == 7 and "120 km/h, profile 7" in readme
