@@ -34,7 +34,7 @@ class Bridge:
         Span lengths (m), left to right. One span is simply supported,
         several spans are continuous over pinned internal supports.
     element_length : float
-        Finite-element length (m); every span must be a whole multiple of it.
+        Finite-element length (m); every span must be an even multiple of it (a node at mid-span).
     E : float
         Young's modulus (Pa).
     I : float
@@ -75,6 +75,9 @@ class Bridge:
                     f"span {i + 1}: {span:g} m is not a whole multiple of "
                     f"element_length {self.element_length:g} m"
                 )
+            if round(n) % 2:
+                raise InputError(f"span {i + 1}: {span:g} m is {round(n)} element(s) of {self.element_length:g} m; a "
+                                 f"span needs an even number of elements, so that a node lies at mid-span")
 
     @property
     def length(self) -> float:

@@ -22,6 +22,7 @@ from .errors import InputError, check_positive
 
 WILSON_THETA = 1.420815
 MIN_STABLE_THETA = 1.37
+MAX_THETA = 2.0   # beyond it the scheme's numerical damping and period error dwarf the dynamics
 METHODS = ("wilson", "newmark")
 
 
@@ -64,11 +65,14 @@ class Integrator:
 
 
 def wilson(dt: float = 0.002, theta: float = WILSON_THETA) -> Integrator:
-    """Wilson-θ method (Bathe's formulation); unconditionally stable for θ ≥ 1.37."""
+    """Wilson-θ method (Bathe's formulation); unconditionally stable for θ ≥ 1.37; θ ≤ 2 is required."""
     check_positive("dt", dt)
     check_positive("theta", theta)
     if theta < MIN_STABLE_THETA:
         raise InputError(f"theta: Wilson-θ is only unconditionally stable for θ >= {MIN_STABLE_THETA}, got {theta!r}")
+    if theta > MAX_THETA:
+        raise InputError(f"theta: must be <= {MAX_THETA:g} (a larger θ damps and stretches the response so much "
+                         f"that the factors mean nothing), got {theta:g}")
     tau = theta * dt
     a0, a1, a2, a3 = 6 / tau**2, 3 / tau, 6 / tau, tau / 2
     a4, a5, a6 = a0 / theta, -a2 / theta, 1 - 3 / theta

@@ -38,8 +38,9 @@ AUTO_STEPS_PER_PERIOD = 2.0   # "auto": keep the modes with T >= 2 Δt (f <= 1/(
 def mode_count(model: BridgeModel, modes: str | int, dt: float) -> int:
     """Number of kept modes for the setting ``modes`` (``"all"``, ``"auto"`` or an integer ≥ 1).
 
-    ``"auto"`` keeps every mode with ``f ≤ 1 / (AUTO_STEPS_PER_PERIOD · dt)`` (Hz, ``dt`` in s),
-    at least one. Raises :class:`InputError` naming ``modes`` for anything else.
+    ``"auto"`` keeps every mode with ``f ≤ 1 / (AUTO_STEPS_PER_PERIOD · dt)`` (Hz, ``dt`` in s); a
+    ``dt`` too coarse for the first mode is an :class:`InputError` naming ``dt``. Raises
+    :class:`InputError` naming ``modes`` for anything else.
     """
     n = model.n_free
     if isinstance(modes, str):
@@ -48,7 +49,12 @@ def mode_count(model: BridgeModel, modes: str | int, dt: float) -> int:
             return n
         if text == "auto":
             limit = 1.0 / (AUTO_STEPS_PER_PERIOD * dt)
-            return max(1, int(np.count_nonzero(model.frequencies_hz <= limit)))
+            kept = int(np.count_nonzero(model.frequencies_hz <= limit))
+            if kept == 0:
+                f1 = model.frequencies_hz[0]
+                raise InputError(f"dt: {dt:g} s is too coarse for the bridge's first mode ({f1:.3g} Hz needs "
+                                 f"dt <= {1.0 / (AUTO_STEPS_PER_PERIOD * f1):.3g} s); use a smaller dt, or modes = N")
+            return kept
         try:
             modes = int(text)
         except ValueError:

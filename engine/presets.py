@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from .bridge import Bridge
-from .errors import InputError, check_number
+from .errors import InputError, check_input_file, check_number
 from .vehicle import Axle, Body, Vehicle, moving_force, sprung_mass
 
 ASSETS = Path(__file__).resolve().parent.parent / "assets"
@@ -45,10 +45,7 @@ def _resolve(kind: str, name_or_path: str | Path) -> Path:
     if preset.is_file():
         return preset
     if text.endswith(".toml") or "/" in text or "\\" in text:
-        path = Path(text)
-        if not path.is_file():
-            raise InputError(f"{label}: file {text!r} does not exist")
-        return path
+        return check_input_file(label, text)
     raise InputError(f"{label}: unknown preset {text!r} (choose from {', '.join(preset_names(kind))}, or give a .toml file)")
 
 
@@ -58,6 +55,8 @@ def _read(label: str, path: Path) -> dict[str, Any]:
             return tomllib.load(handle)
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{label}: {path} does not parse as TOML: {exc}") from None
+    except UnicodeDecodeError:
+        raise InputError(f"{label}: {path} is not a text file (TOML is UTF-8)") from None
     except OSError as exc:
         raise InputError(f"{label}: cannot read {path}: {exc.strerror}") from None
 

@@ -85,6 +85,7 @@ from .errors import InputError
 
 __all__ = [
     "ROUGHNESS_CLASSES",
+    "check_shape_on_path",
     "N0",
     "RoughnessClass",
     "roughness_class",
@@ -669,6 +670,20 @@ def smooth_profile(x_start: float, x_end: float, spacing: float = 0.01) -> RoadP
     return RoadProfile(x, np.zeros((1, x.size)), np.zeros(1), "smooth road")
 
 
+def check_shape_on_path(kind: str, length: float, position: float, x_start: float, x_end: float,
+                        spacing: float = 0.01, length_field: str | None = None, position_field: str | None = None) -> None:
+    """A bump or ramp of ``length`` (m) from ``position`` (m) must span at least two road samples
+    (``spacing`` m) and lie on the path ``x_start .. x_end`` (m) — else it would silently be a smooth
+    road. :class:`InputError` naming ``length_field`` / ``position_field`` (default ``"<kind> length"``
+    / ``"<kind> position"``)."""
+    if length < 2.0 * spacing:
+        raise InputError(f"{length_field or kind + ' length'}: {length:g} m is shorter than two road samples "
+                         f"({2.0 * spacing:g} m)")
+    if not (position + length > x_start and position < x_end):
+        raise InputError(f"{position_field or kind + ' position'}: the {kind} at x = {position:g}..{position + length:g}"
+                         f" m is off the vehicle's path (x = {x_start:.4g}..{x_end:.4g} m)")
+
+
 def bump_profile(
     height: float,
     length: float,
@@ -704,6 +719,7 @@ def bump_profile(
     h = _number("height", height)
     base = _positive("length", length, " m")
     start = _number("position", position)
+    check_shape_on_path("bump", base, start, x_start, x_end, spacing)
     x, _ = _grid(x_start, x_end, spacing)
     s = (x - start) / base
     inside = (s >= 0.0) & (s <= 1.0)
@@ -743,6 +759,7 @@ def ramp_profile(
     h = _number("height", height)
     base = _positive("length", length, " m")
     start = _number("position", position)
+    check_shape_on_path("ramp", base, start, x_start, x_end, spacing)
     x, _ = _grid(x_start, x_end, spacing)
     heights = h * np.clip((x - start) / base, 0.0, 1.0)
     return RoadProfile(x, heights[np.newaxis, :], np.zeros(1), f"ramp {h:g} m over {base:g} m")

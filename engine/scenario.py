@@ -11,6 +11,8 @@ import time
 from dataclasses import dataclass, field
 from functools import lru_cache
 
+import numpy as np
+
 from .bridge import Bridge, BridgeModel, build_bridge_model
 from .errors import InputError, check_non_negative, check_positive
 from .factors import Factors, StaticEnvelope, amplification_factors, static_envelope
@@ -18,7 +20,14 @@ from .integrators import WILSON_THETA, Integrator, make_integrator
 from .march import check_contact
 from .modal import check_modes
 from .reuse import shared_model, shared_static_envelope
-from .road import RoadProfile, bump_profile, iso8608_profiles, load_profile_csv, ramp_profile, roughness_class
+from .road import (
+    RoadProfile,
+    bump_profile,
+    iso8608_profiles,
+    load_profile_csv,
+    ramp_profile,
+    roughness_class,
+)
 from .simulate import Envelope, RunResult, path_extent, simulate, simulate_envelope
 from .vehicle import Vehicle
 
@@ -68,6 +77,8 @@ class Scenario:
 
     ``modes``: bridge modes integrated (``"all"``, ``"auto"`` or a number; :mod:`engine.modal`);
     ``contact``: ``"bilateral"`` (the paper's linear tyre) or ``"unilateral"`` (wheels lift off).
+    ``allow_coarse``: accept a time step in which the vehicle moves more than one element
+    (:func:`check_step_length`).
     """
 
     bridge: Bridge
@@ -80,6 +91,7 @@ class Scenario:
     theta: float = WILSON_THETA
     modes: str | int = DEFAULT_MODES
     contact: str = DEFAULT_CONTACT
+    allow_coarse: bool = False
 
     def __post_init__(self) -> None:
         check_positive("speed", self.speed)
@@ -87,6 +99,9 @@ class Scenario:
         self.make_integrator()  # validates dt, theta and the method name
         object.__setattr__(self, "modes", check_modes(self.modes))
         check_contact(self.contact)
+        if not self.allow_coarse:
+            check_step_length(self.speed, self.dt, self.bridge.element_length)
+            check_vehicle_resolved(self.vehicle, self.dt)
 
     @property
     def speed_kmh(self) -> float:
@@ -94,6 +109,32 @@ class Scenario:
 
     def make_integrator(self) -> Integrator:
         return make_integrator(self.integrator, self.dt, self.theta)
+
+
+def check_step_length(speed: float, dt: float, element_length: float) -> None:
+    """The vehicle may move at most one finite element (m) per time step (``speed`` m/s, ``dt`` s):
+    beyond that the deck under a tyre is sampled too coarsely for the moments and the factors to
+    mean anything. :class:`InputError` naming ``dt`` otherwise."""
+    moved = speed * dt
+    if not moved <= element_length:
+        raise InputError(f"dt: at {speed / KMH:g} km/h the vehicle moves {moved:.3g} m in a step of {dt:g} s, more "
+                         f"than one element ({element_length:g} m); use dt <= {element_length / speed:.4g} s "
+                         f"(vbi run accepts it with --allow-coarse)")
+
+
+def check_vehicle_resolved(vehicle: Vehicle, dt: float) -> None:
+    """The vehicle's natural frequencies (Hz) must lie below the time step's Nyquist frequency
+    ``1/(2 dt)`` (``dt`` in s): a stiffer suspension or tyre than that is not a vehicle this scheme can
+    integrate meaningfully (its forces come out as numerical noise). :class:`InputError` naming
+    ``vehicle`` otherwise."""
+    if vehicle.n_dof == 0:
+        return
+    with np.errstate(all="ignore"):
+        highest = float(np.max(vehicle.frequencies_hz)) if np.all(np.isfinite(vehicle.frequencies_hz)) else np.inf
+    limit = 1.0 / (2.0 * dt)
+    if not highest <= limit:
+        raise InputError(f"vehicle: {vehicle.name!r} has a natural frequency of {highest:.3g} Hz, above the "
+                         f"{limit:.3g} Hz that a time step of {dt:g} s resolves (use a smaller dt, or check its stiffnesses)")
 
 
 def build_road(scenario: Scenario, model: BridgeModel, n_profiles: int = 1, first_index: int = 0) -> RoadProfile:

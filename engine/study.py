@@ -520,6 +520,8 @@ def load_study(path: str | Path) -> StudySpec:
             data = tomllib.load(handle)
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{where}: does not parse as TOML: {exc}") from None
+    except UnicodeDecodeError:
+        raise InputError(f"{where}: is not a text file (TOML is UTF-8)") from None
     except OSError as exc:
         raise InputError(f"config: cannot read {str(path)!r}: {exc.strerror}") from None
     unknown = [k for k in data if k not in STUDY_KEYS]

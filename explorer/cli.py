@@ -17,14 +17,29 @@ for _variable in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 import argparse
 import json
 import sys
+import warnings
 from pathlib import Path
 
 from engine.errors import InputError
 from engine.integrators import WILSON_THETA
 
-from .cli_options import (DEFAULT_ROUGHNESS, DEFAULT_SEED, DEFAULT_SPEED_KMH, Parser, integrator_options,
-                          roughness_option, scenario_options, solver_options, subcommand, version)
+from .cli_options import (
+    DEFAULT_ROUGHNESS,
+    DEFAULT_SEED,
+    DEFAULT_SPEED_KMH,
+    Parser,
+    announce_long,
+    integrator_options,
+    max_memory,
+    memory_option,
+    roughness_option,
+    scenario_options,
+    solver_options,
+    subcommand,
+    version,
+)
 from .cli_values import integer, number, only_with
+
 
 def build_parser() -> argparse.ArgumentParser:
     parser = Parser(prog="vbi", description="Vehicle–bridge interaction: coupled dynamics and amplification "
@@ -37,6 +52,7 @@ def build_parser() -> argparse.ArgumentParser:
                       "C2, ...; internal supports B1, ...) over every position of the vehicle.")
     scenario_options(info)
     info.add_argument("--json", action="store_true", help="print one JSON object")
+    memory_option(info)
 
     run = subcommand(sub, "run", "simulate one crossing and report amplification factors",
                      "The vehicle starts --approach m before the bridge on a random ISO 8608 road (or a bump, "
@@ -59,6 +75,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--json", action="store_true", help="print one JSON object")
     run.add_argument("--out", metavar="FILE.csv|FILE.npz", help="write the time histories to a CSV or NPZ file")
     run.add_argument("--rrd", metavar="FILE.rrd", help="write a rerun recording (histories, 3D beam, factors)")
+    run.add_argument("--allow-coarse", action="store_true",
+                     help="accept a time step in which the vehicle moves more than one element")
+    memory_option(run)
 
     from . import studies
 
@@ -114,8 +133,9 @@ def _scenario(args: argparse.Namespace):
         only_with(args, name, not chosen, f"to a random road, not with --{chosen[0]}" if chosen else "")
     only_with(args, "theta", args.integrator == "wilson", "with --integrator wilson")
     if args.profile:
-        if not Path(args.profile).is_file():
-            raise InputError(f"profile: file {args.profile!r} does not exist")
+        from engine.errors import check_input_file
+
+        check_input_file("profile", args.profile)
         road = RoadSpec(kind="file", path=args.profile)
     elif args.bump or args.ramp:
         kind = "bump" if args.bump else "ramp"
@@ -135,10 +155,23 @@ def _scenario(args: argparse.Namespace):
         raise InputError(f"dt: must be > 0 s, got {args.dt!r}")
     scenario = Scenario(bridge=bridge, vehicle=vehicle, speed=speed_kmh * KMH, road=road, approach=approach,
                         integrator=args.integrator, dt=dt, theta=number("theta", args.theta or str(WILSON_THETA)),
-                        modes=args.modes, contact=args.contact)
+                        modes=args.modes, contact=args.contact, allow_coarse=args.allow_coarse)
+    from engine import limits
     from engine.modal import mode_count
     from engine.reuse import shared_model
+    from engine.road import check_shape_on_path
+    from engine.simulate import path_extent
 
+    if road.kind in ("bump", "ramp"):
+        check_shape_on_path(road.kind, road.length, road.position,
+                            *path_extent(bridge.length, vehicle, scenario.speed, approach, dt),
+                            length_field=f"{road.kind} length", position_field="shape-at")
+    budget = max_memory(args)
+    model, crossing = limits.model_estimate(bridge), limits.run_estimate(bridge, vehicle, scenario.speed, approach, dt,
+                                                                          1, histories=True)
+    limits.check_memory(model, budget)
+    limits.check_memory(crossing, budget)
+    announce_long(model.seconds + crossing.seconds, "this run")
     mode_count(shared_model(bridge), scenario.modes, dt)     # more modes than the bridge has: refused before running
     return scenario
 
@@ -146,12 +179,9 @@ def _scenario(args: argparse.Namespace):
 def _check_out(path_text: str | None) -> Path | None:
     if not path_text:
         return None
-    path = Path(path_text)
-    if path.suffix.lower() not in (".csv", ".npz"):
-        raise InputError(f"out: {path_text!r} must end in .csv or .npz")
-    if not path.parent.resolve().is_dir():
-        raise InputError(f"out: folder {str(path.parent)!r} does not exist")
-    return path
+    from engine.errors import check_output_path
+
+    return check_output_path("out", path_text, (".csv", ".npz"))
 
 
 def _check_rrd(path_text: str | None) -> Path | None:
@@ -163,6 +193,7 @@ def _check_rrd(path_text: str | None) -> Path | None:
 
 
 def cmd_info(args: argparse.Namespace) -> int:
+    from engine import limits
     from engine.bridge import build_bridge_model
     from engine.factors import static_envelope
     from engine.presets import load_bridge, load_vehicle
@@ -170,6 +201,9 @@ def cmd_info(args: argparse.Namespace) -> int:
     from . import report
 
     bridge, vehicle = load_bridge(args.bridge), load_vehicle(args.vehicle)
+    estimate = limits.model_estimate(bridge)
+    limits.check_memory(estimate, max_memory(args))
+    announce_long(estimate.seconds, f"building {estimate.what}")
     model = build_bridge_model(bridge)
     static = static_envelope(model, vehicle)
     data = report.info_dict(model, vehicle, static)
@@ -179,10 +213,9 @@ def cmd_info(args: argparse.Namespace) -> int:
 
 def cmd_run(args: argparse.Namespace) -> int:
     from engine.scenario import run_scenario
+    from engine.warmup import warm_up
 
     from . import report
-
-    from engine.warmup import warm_up
 
     scenario = _scenario(args)
     out = _check_out(args.out)
@@ -255,8 +288,8 @@ def cmd_explore(args: argparse.Namespace) -> int:
     port = integer("port", args.port)
     if not 1 <= port <= 65535:
         raise InputError(f"port: must be in 1..65535, got {args.port!r}")
-    from engine.modal import check_modes
     from engine.march import check_contact
+    from engine.modal import check_modes
 
     return serve(args.host, port, Path(args.output_dir), modes=check_modes(args.modes), contact=check_contact(args.contact))
 
@@ -268,6 +301,9 @@ COMMANDS = {"info": cmd_info, "run": cmd_run, "sweep": cmd_sweep, "study": cmd_s
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``vbi`` console script; returns the exit status."""
     argv = sys.argv[1:] if argv is None else argv
+    # numpy's overflow/invalid warnings would print source lines: a non-finite result is an error anyway
+    warnings.filterwarnings("ignore", category=RuntimeWarning, module="numpy")
+    warnings.filterwarnings("ignore", category=RuntimeWarning, module=r"engine\.")
     try:
         args = build_parser().parse_args(argv)
         if args.command is None:
@@ -280,6 +316,10 @@ def main(argv: list[str] | None = None) -> int:
     except FloatingPointError as exc:
         print(f"vbi: error: {exc}", file=sys.stderr)
         return 1
+    except OSError as exc:          # writing an output failed (disk full, permissions): nothing is left half-written
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"vbi: error: {where}cannot write ({exc.strerror or exc})", file=sys.stderr)
+        return 2
     except Exception as exc:       # a compile failure of the numba kernel: one line, no traceback
         from engine.warmup import KernelError
 

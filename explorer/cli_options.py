@@ -6,11 +6,14 @@ from __future__ import annotations
 import argparse
 import importlib.metadata
 import re
+import sys
 
 from engine.errors import InputError
 from engine.integrators import METHODS, WILSON_THETA
 from engine.road import ROUGHNESS_CLASSES
 from engine.scenario import DEFAULT_CONTACT, DEFAULT_MODES
+
+from .cli_values import number
 
 DEFAULT_BRIDGE = "continuous-2x15"
 DEFAULT_VEHICLE = "2-axle"
@@ -54,6 +57,15 @@ def solver_options(p: argparse.ArgumentParser) -> None:
                         "off) (default %(default)s)")
 
 
+def memory_option(p: argparse.ArgumentParser) -> None:
+    """``--max-memory`` (info, run, sweep, study): the job's memory budget."""
+    from engine.limits import DEFAULT_MAX_MEMORY_GIB
+
+    p.add_argument("--max-memory", metavar="GIB",
+                   help=f"memory budget of the job in GiB; a larger job is refused before it starts "
+                        f"(default {DEFAULT_MAX_MEMORY_GIB:g})")
+
+
 def version() -> str:
     """The installed package's version."""
     try:
@@ -80,3 +92,20 @@ def integrator_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--integrator", default="wilson", choices=METHODS,
                    help="wilson (Wilson-θ) or newmark (average acceleration) (default %(default)s)")
     p.add_argument("--theta", metavar="THETA", help=f"Wilson θ >= 1.37, with --integrator wilson (default {WILSON_THETA})")
+
+
+def max_memory(args: argparse.Namespace) -> float:
+    """``--max-memory`` in GiB (the engine's default when not given)."""
+    from engine import limits
+
+    if args.max_memory is None:
+        return limits.DEFAULT_MAX_MEMORY_GIB
+    return limits.check_max_memory(number("max-memory", args.max_memory), repr(args.max_memory))
+
+
+def announce_long(seconds: float, what: str, threshold: float = 10.0) -> None:
+    """Say on stderr how long ``what`` will take when that is more than ``threshold`` s."""
+    from engine.limits import format_duration
+
+    if seconds > threshold:
+        print(f"vbi: {what} takes {format_duration(seconds)} on this machine (a rough estimate)", file=sys.stderr)

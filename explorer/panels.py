@@ -95,7 +95,7 @@ class Panels:
                                        max=ss.BUMP_HEIGHT_M[1] * 100, step=0.5, initial_value=defaults.bump_height * 100)
             self.layout = gui.add_dropdown("Span layout", tuple(ss.LAYOUTS), initial_value="2×15 m")
             self.spans = gui.add_text("Custom spans [m]", "15, 20",
-                                      hint="1-5 spans of 5-60 m (multiples of 0.5 m), e.g. '15, 20'; choose 'custom'")
+                                      hint="1-5 spans of 5-60 m (whole metres), e.g. '15, 20'; choose 'custom'")
             self.vehicle = gui.add_dropdown("Vehicle", tuple(preset_names("vehicles")), initial_value=defaults.vehicle)
             self.seed = gui.add_number("Profile seed", defaults.seed, min=ss.SEED[0], max=ss.SEED[1], step=1)
             self.new_profile = gui.add_button("New profile", hint="next seed")

@@ -30,6 +30,7 @@ from the start of the run, and ``step``, the integration step number):
 
 from __future__ import annotations
 
+import errno
 import math
 import os
 import re
@@ -491,12 +492,9 @@ def _factor_union(sweeps: list[SweepResult]) -> list[str]:
 # ---------------------------------------------------------------------------
 def check_rrd_path(path_text, field: str = "rrd") -> Path:
     """``path_text`` as a :class:`Path` if it ends in ``.rrd`` and its folder exists, else :class:`InputError`."""
-    path = Path(path_text)
-    if path.suffix.lower() != ".rrd":
-        raise InputError(f"{field}: {str(path_text)!r} must end in .rrd")
-    if not path.parent.resolve().is_dir():
-        raise InputError(f"{field}: folder {str(path.parent)!r} does not exist")
-    return path
+    from engine.errors import check_output_path
+
+    return check_output_path(field, str(path_text), (".rrd",))
 
 
 def write_recording(path, blueprint, log: Callable[[rr.RecordingStream], None], name: str | None = None) -> Path:
@@ -508,11 +506,11 @@ def write_recording(path, blueprint, log: Callable[[rr.RecordingStream], None], 
     tmp = path.parent.resolve() / f".{path.name}.{secrets.token_hex(6)}.part"
     rec = rr.RecordingStream(APP_ID, send_properties=False)
     try:
-        rec.save(tmp, default_blueprint=blueprint)
+        _file_io(lambda: rec.save(tmp, default_blueprint=blueprint), path)
         if name:
             rec.send_recording_name(name)
         log(rec)
-        rec.flush()
+        _file_io(rec.flush, path)
         rec.disconnect()
         os.replace(tmp, path)
     except BaseException:
@@ -520,6 +518,14 @@ def write_recording(path, blueprint, log: Callable[[rr.RecordingStream], None], 
         Path(tmp).unlink(missing_ok=True)
         raise
     return path
+
+
+def _file_io(call: Callable[[], object], path: Path) -> None:
+    """``call()``; rerun reports a file it cannot write as a RuntimeError: make it the OSError it is."""
+    try:
+        call()
+    except RuntimeError as exc:
+        raise OSError(errno.EIO, str(exc).splitlines()[0] if str(exc) else "rerun could not write", str(path)) from None
 
 
 def save_run_recording(run: ScenarioRun, path, profile: int = 0, note: str | None = None) -> Path:

@@ -7,13 +7,12 @@ deflections are downward positive.
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from engine.simulate import lift_off_intervals
+from engine.study_store import atomic_write
 
 N_BRIDGE_FREQUENCIES = 10  # bridge frequencies listed in reports
 
@@ -173,24 +172,21 @@ def history_columns(run) -> dict[str, np.ndarray]:
 def write_histories(run, path: Path) -> None:
     """Write profile 0's histories to ``path`` (.csv or .npz), atomically (temporary file + rename)."""
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent.resolve())
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            if path.suffix.lower() == ".npz":
-                r = run.result
-                np.savez_compressed(
-                    handle, time=r.time, front_position=r.front_position, axle_positions=r.axle_positions,
-                    x_nodes=r.x_nodes, moments=r.moments[0], static_moments=r.static_moments,
-                    deflection=r.deflection[0], contact_forces=r.contact_forces[0],
-                    static_loads=r.static_loads, vehicle_displacements=r.vehicle_displacements[0],
-                    road_heights=r.road_heights[0], in_contact=r.in_contact[0], compression=r.compression[0],
-                    speed=r.speed, dt=r.dt,
-                )
-            else:
-                columns = history_columns(run)
-                table = np.column_stack(list(columns.values()))
-                np.savetxt(handle, table, delimiter=",", header=",".join(columns), comments="", fmt="%.10g")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+
+    def write(handle) -> None:
+        if path.suffix.lower() == ".npz":
+            r = run.result
+            np.savez_compressed(
+                handle, time=r.time, front_position=r.front_position, axle_positions=r.axle_positions,
+                x_nodes=r.x_nodes, moments=r.moments[0], static_moments=r.static_moments,
+                deflection=r.deflection[0], contact_forces=r.contact_forces[0],
+                static_loads=r.static_loads, vehicle_displacements=r.vehicle_displacements[0],
+                road_heights=r.road_heights[0], in_contact=r.in_contact[0], compression=r.compression[0],
+                speed=r.speed, dt=r.dt,
+            )
+        else:
+            columns = history_columns(run)
+            table = np.column_stack(list(columns.values()))
+            np.savetxt(handle, table, delimiter=",", header=",".join(columns), comments="", fmt="%.10g")
+
+    atomic_write(path, write)

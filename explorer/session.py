@@ -79,7 +79,8 @@ def _integer(name: str, value, low: int, high: int) -> int:
 
 
 def parse_spans(text: str) -> tuple[float, ...]:
-    """Spans (m) from a text like ``"15, 20"``: 1–5 spans, each 5–60 m and a multiple of 0.5 m."""
+    """Spans (m) from a text like ``"15, 20"``: 1–5 spans, each 5–60 m and a whole number of metres (an even
+    number of the 0.5 m elements, so that a node lies at every mid-span)."""
     parts = [p for p in re.split(r"[,;\s+x×]+", str(text).strip()) if p]
     try:
         spans = tuple(float(p) for p in parts)
@@ -94,8 +95,8 @@ def validate_spans(spans, shown=None) -> tuple[float, ...]:
         raise InputError(f"spans: give 1 to {MAX_SPANS} spans, got {shown!r}")
     for s in spans:
         _in_range("spans", s, *SPAN_M, "m")
-        if abs(s * 2 - round(s * 2)) > 1e-9:
-            raise InputError(f"spans: every span must be a multiple of 0.5 m, got {shown!r}")
+        if abs(s - round(s)) > 1e-9:
+            raise InputError(f"spans: every span must be a whole number of metres, got {shown!r}")
     return tuple(float(s) for s in spans)
 
 

@@ -18,13 +18,23 @@ from pathlib import Path
 from engine.errors import InputError
 from engine.integrators import WILSON_THETA
 
-from .cli_options import integrator_options, roughness_option, scenario_options, solver_options, subcommand
+from .cli_options import (
+    announce_long,
+    integrator_options,
+    max_memory,
+    memory_option,
+    roughness_option,
+    scenario_options,
+    solver_options,
+    subcommand,
+)
 from .cli_values import only_with
 
 DEFAULT_SPEEDS = "paper"
 DEFAULT_PROFILES = "100"
 UNITS_FOLDER = "units"
 DEFAULT_SCHEDULER_TIMEOUT = "10"
+MAX_SCHEDULER_TIMEOUT = 600.0     # s: a scheduler that does not answer in 10 minutes is not coming
 
 
 def _cores() -> int:
@@ -72,6 +82,7 @@ def add_parsers(sub) -> None:
     solver_options(sweep)
     sweep.add_argument("--out", metavar="DIR", help="folder for the CSV tables and the resume store (created if missing)")
     add_execution_options(sweep)
+    memory_option(sweep)
 
     study = subcommand(sub, "study", "a whole study: bridges x vehicles x classes x speeds x profiles",
                        "The published study (--paper) or your own (--config FILE.toml), with a report, tables, "
@@ -87,6 +98,29 @@ def add_parsers(sub) -> None:
     study.add_argument("--modes", metavar="all|auto|N", help="override the bridge modes integrated (default auto)")
     study.add_argument("--contact", metavar="bilateral|unilateral", help="override the tyre contact (default bilateral)")
     add_execution_options(study)
+    memory_option(study)
+
+
+def check_budget(units, args: argparse.Namespace, workers, what: str) -> tuple[float, str]:
+    """Refuse work units past the memory budget (each worker holds one unit at a time), before anything
+    runs; returns the estimated seconds and what they are for (:func:`explorer.cli.announce_long`)."""
+    from engine import limits
+    from engine.study_exec import available_cores, check_workers
+
+    budget = max_memory(args)
+    parallel = available_cores() if str(workers).strip().lower() == "auto" else check_workers(workers)
+    parallel = max(1, min(parallel, len(units)))
+    for bridge in {u.bridge for u in units}:
+        limits.check_memory(limits.model_estimate(bridge), budget)
+    largest = max(units, key=lambda u: u.cost)
+    unit = limits.run_estimate(largest.bridge, largest.vehicle, largest.speed_kmh / 3.6, largest.approach,
+                               largest.dt, largest.n_profiles, histories=False)
+    limits.check_memory(limits.Estimate(f"{parallel} work unit(s) at once, the largest {unit.what[5:]}",
+                                        unit.bytes * parallel, unit.seconds), budget)
+    # a unit steps the deck only while an axle is on it (the approach is its exact linear map)
+    seconds = sum(u.n_profiles * limits.crossing_steps(u.bridge.length, u.vehicle.length, u.speed_kmh / 3.6, 0.0, u.dt)
+                  for u in units) * limits.SECONDS_PER_PROFILE_STEP / parallel
+    return seconds, f"{what} ({sum(u.n_profiles for u in units)} crossings, {parallel} process(es))"
 
 
 def _number(field: str, text: str, kind=float):
@@ -100,12 +134,9 @@ def _out_folder(text: str | None, required: bool) -> Path | None:
         if required:
             raise InputError("out: give the output folder with --out DIR")
         return None
-    path = Path(text)
-    if path.exists() and not path.is_dir():
-        raise InputError(f"out: {text!r} exists and is not a folder")
-    if not path.resolve().parent.is_dir():
-        raise InputError(f"out: folder {str(path.resolve().parent)!r} does not exist")
-    return path
+    from engine.errors import check_output_path
+
+    return check_output_path("out", text, folder=True)
 
 
 def _execution(args: argparse.Namespace):
@@ -125,6 +156,8 @@ def _execution(args: argparse.Namespace):
 
 def _scheduler_timeout(args: argparse.Namespace) -> float:
     timeout = _number("scheduler-timeout", args.scheduler_timeout or DEFAULT_SCHEDULER_TIMEOUT)
+    if not 0 < timeout <= MAX_SCHEDULER_TIMEOUT:
+        raise InputError(f"scheduler-timeout: must be in (0, {MAX_SCHEDULER_TIMEOUT:g}] s, got {args.scheduler_timeout!r}")
     if timeout <= 0:
         raise InputError(f"scheduler-timeout: must be > 0 s, got {args.scheduler_timeout!r}")
     return timeout
@@ -137,11 +170,9 @@ def _recording_targets(args: argparse.Namespace) -> tuple[Path | None, Path | No
     rrd = check_rrd_path(args.rrd, "rrd") if args.rrd else None
     folder = None
     if args.record_critical:
-        folder = Path(args.record_critical)
-        if folder.exists() and not folder.is_dir():
-            raise InputError(f"record-critical: {args.record_critical!r} exists and is not a folder")
-        if not folder.resolve().parent.is_dir():
-            raise InputError(f"record-critical: folder {str(folder.resolve().parent)!r} does not exist")
+        from engine.errors import check_output_path
+
+        folder = check_output_path("record-critical", args.record_critical, folder=True)
     return rrd, folder
 
 
@@ -198,7 +229,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if args.resume and out is None:
         raise InputError("resume: needs --out DIR (finished work units are saved in DIR/units/)")
     rrd, critical_folder = _recording_targets(args)
+    estimate = check_budget(units, args, args.workers if args.scheduler is None else 1, "this sweep")
     workers, client = _execution(args)
+    announce_long(*estimate, threshold=30.0)
     store = out / UNITS_FOLDER if out is not None else None
     try:
         rows = execute_units(units, workers=workers, scheduler=client, store=store, resume=args.resume,
@@ -234,8 +267,9 @@ def study_spec(args: argparse.Namespace):
     from engine.study import load_study, paper_study, speed_range
 
     if args.config:
-        if not Path(args.config).is_file():
-            raise InputError(f"config: file {args.config!r} does not exist")
+        from engine.errors import check_input_file
+
+        check_input_file("config", args.config)
         spec = load_study(args.config)
     elif args.paper:
         spec = paper_study()
@@ -265,7 +299,9 @@ def cmd_study(args: argparse.Namespace) -> int:
     spec = study_spec(args)
     out = _out_folder(args.out, required=True)
     rrd, critical_folder = _recording_targets(args)
+    estimate = check_budget(spec.units(), args, args.workers if args.scheduler is None else 1, "this study")
     workers, client = _execution(args)
+    announce_long(*estimate, threshold=30.0)
     store = out / UNITS_FOLDER
     try:
         study = run_study(spec, workers=workers, scheduler=client, store=store, resume=args.resume,

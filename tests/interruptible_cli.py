@@ -29,6 +29,9 @@ def main() -> int:
             signal.pause()
 
     study_store.UnitStore.save = save_then_wait
+    # Ctrl-C raises KeyboardInterrupt even if this process inherited SIGINT ignored (a background job of a
+    # non-interactive shell does): the test's signal must not depend on how the test run was started
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     return vbi_main(sys.argv[1:])
 
 

@@ -6,6 +6,8 @@ Units SI; a downward unit load gives negative deflection; moments sagging positi
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 from scipy.optimize import brentq
@@ -326,7 +328,17 @@ def test_span_not_multiple_of_element_length():
         Bridge(spans=(15.2,), element_length=0.5)
     with pytest.raises(InputError, match=r"span 2: "):
         Bridge(spans=(15.0, 15.3), element_length=0.5)
-    Bridge(spans=(15.0, 14.5), element_length=0.5)  # fine
+    Bridge(spans=(15.0, 14.0), element_length=0.5)  # fine
+
+
+def test_a_span_needs_a_node_at_mid_span():
+    """An odd number of elements would put the mid-span section C1 off mid-span (one element: on the support)."""
+    for spans, element, message in (((0.5,), 0.5, "span 1: 0.5 m is 1 element(s)"),
+                                     ((15.0, 14.5), 0.5, "span 2: 14.5 m is 29 element(s)")):
+        with pytest.raises(InputError, match=re.escape(message) + ".*a node lies at mid-span"):
+            Bridge(spans=spans, element_length=element)
+    model = build_bridge_model(Bridge(spans=(1.0,), element_length=0.5))
+    assert model.sections[0].name == "C1" and model.x_nodes[model.sections[0].node] == 0.5
 
 
 @pytest.mark.parametrize("zeta", [1.0, 1.5, -0.01, float("nan")])

@@ -43,7 +43,7 @@ def test_deck_mesh_is_a_closed_box_of_the_deck_volume(run):
     assert mesh.volume == pytest.approx(run.model.length * geo.DECK_WIDTH * geo.DECK_DEPTH, rel=1e-9)
 
 
-@pytest.mark.parametrize("spans", [(15.0,), (15.0, 15.0), (15.0, 15.0, 15.0), (12.0, 20.5, 9.0, 30.0)])
+@pytest.mark.parametrize("spans", [(15.0,), (15.0, 15.0), (15.0, 15.0, 15.0), (12.0, 21.0, 9.0, 30.0)])
 def test_one_pier_per_support_and_markers_at_sections(spans):
     model = build_bridge_model(bridge_for(spans))
     piers = geo.pier_boxes(model)

@@ -28,8 +28,8 @@ def test_out_of_range_settings_are_rejected_naming_the_field(changes, field):
 
 def test_custom_spans_text():
     assert ss.parse_spans("15, 20") == (15.0, 20.0)
-    assert ss.parse_spans("12.5 30") == (12.5, 30.0)
-    for bad in ("", "abc", "15, -3", "15, 70", "1e400"):
+    assert ss.parse_spans("12 30") == (12.0, 30.0)
+    for bad in ("", "abc", "15, -3", "15, 70", "1e400", "12.5 30"):
         with pytest.raises(InputError, match="^spans: "):
             ss.parse_spans(bad)
     assert ss.bridge_for((15.0, 15.0, 15.0)).name == "continuous-3x15"

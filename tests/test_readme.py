@@ -16,8 +16,8 @@ import sys
 from pathlib import Path
 
 import pytest
-
 import readme_examples as rx
+
 from engine.presets import load_bridge, load_vehicle
 from engine.study import load_study
 from explorer.cli import main

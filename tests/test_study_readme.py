@@ -5,8 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-
 import readme_examples as rx
+
 from engine.presets import load_bridge, load_vehicle
 from engine.study import sweep_speed
 
