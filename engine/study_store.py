@@ -3,13 +3,17 @@
 A unit's file is ``<bridge>_<vehicle>_<class>_<speed>kmh_<digest>.npz`` where ``digest``
 hashes every input of the unit (bridge and vehicle parameters, class, speed, profile
 count, seed, approach, time step, integrator), so a changed setting never reuses a stale
-file. Each file also holds those settings as JSON and is checked against them on load.
-Files are written to a temporary name in the same folder and renamed when complete
-(:func:`atomic_write`), so an interrupted run never leaves a half-written unit.
+file. Each file also holds those settings as JSON and a SHA-256 digest of the settings and of
+every array (name, dtype, shape, bytes); on load a file that is unreadable, truncated, of
+another dtype or shape, or whose digest does not match is *corrupt*: it is listed in
+:attr:`UnitStore.corrupt` and the unit is computed again (and its file replaced). Files are
+written to a temporary name in the same folder and renamed when complete (:func:`atomic_write`),
+so an interrupted run never leaves a half-written unit.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import re
@@ -20,6 +24,17 @@ from typing import Callable
 import numpy as np
 
 SETTINGS_KEY = "__settings__"
+DIGEST_KEY = "__digest__"
+
+
+def content_digest(settings_json: str, arrays: dict[str, np.ndarray]) -> str:
+    """SHA-256 (hex) of a unit's settings and of every array's name, dtype, shape and bytes."""
+    digest = hashlib.sha256(settings_json.encode())
+    for name in sorted(arrays):
+        array = np.ascontiguousarray(arrays[name])
+        digest.update(f"{name}|{array.dtype.str}|{array.shape}|".encode())
+        digest.update(array.tobytes())
+    return digest.hexdigest()
 
 
 def atomic_write(path: str | os.PathLike, write: Callable, binary: bool = True) -> Path:
@@ -54,6 +69,7 @@ class UnitStore:
 
     def __init__(self, folder: str | os.PathLike) -> None:
         self.folder = Path(folder)
+        self.corrupt: list[Path] = []      # files found corrupt by :meth:`load` (then recomputed)
 
     def path(self, unit) -> Path:
         """The file of ``unit`` (a :class:`~engine.study.WorkUnit`)."""
@@ -62,27 +78,41 @@ class UnitStore:
         return self.folder / name
 
     def save(self, unit, row: dict[str, np.ndarray]) -> Path:
-        """Save the results ``row`` of ``unit`` atomically."""
+        """Save the results ``row`` of ``unit`` atomically, with its settings and content digest."""
         self.folder.mkdir(parents=True, exist_ok=True)
-        arrays = {name: np.asarray(value) for name, value in row.items()}
-        arrays[SETTINGS_KEY] = np.array(json.dumps(unit.settings(), sort_keys=True))
-        return atomic_write(self.path(unit), lambda handle: np.savez(handle, **arrays))
+        arrays = {name: np.asarray(value, dtype=float) for name, value in row.items()}
+        settings = json.dumps(unit.settings(), sort_keys=True)
+        stored = dict(arrays)
+        stored[SETTINGS_KEY] = np.array(settings)
+        stored[DIGEST_KEY] = np.array(content_digest(settings, arrays))
+        return atomic_write(self.path(unit), lambda handle: np.savez(handle, **stored))
 
     def load(self, unit) -> dict[str, np.ndarray] | None:
-        """The saved results of ``unit``, or ``None`` if absent, unreadable or saved with other settings."""
+        """The saved results of ``unit``, or ``None`` if it has no file or its file is corrupt (then the
+        file is added to :attr:`corrupt`): unreadable, truncated, saved with other settings, of another
+        dtype or shape, or not matching its digest."""
         path = self.path(unit)
-        if not path.is_file():
+        if not path.exists():
             return None
+        row = self._read(path, unit)
+        if row is None:
+            self.corrupt.append(path)
+        return row
+
+    @staticmethod
+    def _read(path: Path, unit) -> dict[str, np.ndarray] | None:
+        settings = json.dumps(unit.settings(), sort_keys=True)
         try:
             with np.load(path, allow_pickle=False) as data:
-                if str(data[SETTINGS_KEY]) != json.dumps(unit.settings(), sort_keys=True):
+                if str(data[SETTINGS_KEY]) != settings:
                     return None
-                row = {name: data[name] for name in data.files if name != SETTINGS_KEY}
-        except (OSError, ValueError, KeyError):
+                digest = str(data[DIGEST_KEY])
+                row = {name: data[name] for name in data.files if name not in (SETTINGS_KEY, DIGEST_KEY)}
+        except Exception:          # any unreadable file (bad zip, truncated, empty, not an npz) is corrupt
             return None
-        if any(np.shape(v) != (unit.n_profiles,) for v in row.values()):
+        if not row or any(v.dtype != np.float64 or v.shape != (unit.n_profiles,) for v in row.values()):
             return None
-        return row
+        return row if content_digest(settings, row) == digest else None
 
     def count(self) -> int:
         """Number of unit files in the folder."""

@@ -17,6 +17,7 @@ from pathlib import Path
 
 from engine.errors import InputError
 from engine.integrators import WILSON_THETA
+from engine.study_store import UnitStore
 
 from .cli_options import (
     announce_long,
@@ -197,14 +198,20 @@ def _recordings_text(data: dict) -> str:
     return "\n".join(lines)
 
 
-def _interrupted(store_folder: Path | None, total_units: int) -> int:
-    from engine.study_store import UnitStore
+def _report_corrupt(store) -> None:
+    """One line per unit file that ``--resume`` found corrupt (and so computed again)."""
+    for path in [] if store is None else store.corrupt:
+        print(f"vbi: unit {path.name}: corrupt, recomputed", file=sys.stderr)
+    if store is not None:
+        store.corrupt.clear()
 
-    if store_folder is None:
+
+def _interrupted(store: UnitStore | None, total_units: int) -> int:
+    if store is None:
         print("vbi: interrupted (nothing saved: give --out DIR to keep finished work units)", file=sys.stderr)
     else:
-        saved = UnitStore(store_folder).count()
-        print(f"vbi: interrupted; {saved} of {total_units} work units saved in {store_folder} "
+        saved = store.count()
+        print(f"vbi: interrupted; {saved} of {total_units} work units saved in {store.folder} "
               f"(run the same command with --resume to continue)", file=sys.stderr)
     return 130
 
@@ -232,13 +239,14 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     estimate = check_budget(units, args, args.workers if args.scheduler is None else 1, "this sweep")
     workers, client = _execution(args)
     announce_long(*estimate, threshold=30.0)
-    store = out / UNITS_FOLDER if out is not None else None
+    store = UnitStore(out / UNITS_FOLDER) if out is not None else None
     try:
         rows = execute_units(units, workers=workers, scheduler=client, store=store, resume=args.resume,
                              progress=not args.quiet)
     except KeyboardInterrupt:
         return _interrupted(store, len(units))
     finally:
+        _report_corrupt(store)
         if client is not None:
             client.close()
     result = _combine_units(units, rows)
@@ -302,10 +310,11 @@ def cmd_study(args: argparse.Namespace) -> int:
     estimate = check_budget(spec.units(), args, args.workers if args.scheduler is None else 1, "this study")
     workers, client = _execution(args)
     announce_long(*estimate, threshold=30.0)
-    store = out / UNITS_FOLDER
+    store = UnitStore(out / UNITS_FOLDER)
     try:
         study = run_study(spec, workers=workers, scheduler=client, store=store, resume=args.resume,
                           progress=not args.quiet)
+        _report_corrupt(store)
         figures, note = None, study_figures.MISSING_NOTE
         if study_figures.have_matplotlib():
             figures = study_figures.write_figures(study, out / "figures")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import shutil
 import re
 import os
 import signal
@@ -304,3 +305,55 @@ def test_study_toml_with_an_unknown_key_is_rejected_before_anything_is_written(c
     assert err == ("vbi: error: study typo.toml: unknown key 'profils' (allowed: name, bridges, vehicles, classes, "
                    "speeds, profiles, seed, approach, dt, integrator, theta, modes, contact)\n")
     assert not (tmp_path / "o").exists()
+
+
+def _truncate(path):
+    path.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
+
+
+def _flip_a_byte(path):
+    data = bytearray(path.read_bytes())
+    data[len(data) // 2] ^= 0x01
+    path.write_bytes(bytes(data))
+
+
+def _empty(path):
+    path.write_bytes(b"")
+
+
+def _rewrite(path, change):
+    with np.load(path) as data:
+        arrays = {k: data[k] for k in data.files}
+    for key in arrays:
+        if not key.startswith("__"):
+            arrays[key] = change(arrays[key])
+    np.savez(path, **arrays)
+
+
+CORRUPTIONS = {
+    "truncated": _truncate,
+    "a flipped byte": _flip_a_byte,
+    "empty": _empty,
+    "wrong dtype": lambda path: _rewrite(path, lambda a: a.astype(np.float32)),
+    "scaled values": lambda path: _rewrite(path, lambda a: a * 10.0),      # a valid file with the old digest
+}
+
+
+@pytest.mark.parametrize("kind", list(CORRUPTIONS))
+def test_resume_detects_a_corrupt_unit_recomputes_it_and_gives_the_same_numbers(capsys, tmp_path, kind):
+    reference = tmp_path / "reference"
+    status, out, err = run_cli(capsys, "sweep", *SMALL, "--out", str(reference), "--workers", "1")
+    assert status == 0, err
+    resumed = tmp_path / "resumed"
+    shutil.copytree(reference, resumed)
+    victim = sorted((resumed / "units").glob("*.npz"))[0]
+    CORRUPTIONS[kind](victim)
+    status, out, err = run_cli(capsys, "sweep", *SMALL, "--out", str(resumed), "--workers", "1", "--resume")
+    assert status == 0, err
+    assert err == f"vbi: unit {victim.name}: corrupt, recomputed\n"
+    assert_same_units(units(reference), units(resumed))               # the recomputed file replaced the bad one
+    for name in ("sweep.csv", "critical.csv", "profiles.csv"):
+        assert (resumed / name).read_text() == (reference / name).read_text(), name
+    # an intact store is taken as it is: nothing recomputed, nothing reported
+    status, out, err = run_cli(capsys, "sweep", *SMALL, "--out", str(resumed), "--workers", "1", "--resume")
+    assert status == 0 and err == ""
