@@ -7,6 +7,8 @@ x location of the maximum total sagging and hogging moment versus speed.
 
 from __future__ import annotations
 
+import shutil
+import tempfile
 from pathlib import Path
 
 from engine.study import StudyResult
@@ -37,13 +39,35 @@ def _save(fig, path: Path) -> None:
 
 
 def write_figures(study: StudyResult, folder: Path) -> list[str]:
-    """Draw every figure into ``folder``; returns the paths relative to ``folder.parent``."""
+    """Draw every figure into ``folder``; returns the paths relative to ``folder.parent``.
+
+    The figures are drawn into a temporary folder beside it, which then replaces ``folder`` whole: an
+    interrupted or failed drawing leaves ``folder`` as it was and no partial folder.
+    """
+    folder = Path(folder)
+    temporary = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", suffix=".part", dir=folder.parent))
+    try:
+        written = _draw(study, temporary, folder.name)
+        if folder.exists():
+            previous = temporary.with_name(f"{temporary.name}.previous")
+            folder.rename(previous)
+            temporary.rename(folder)
+            shutil.rmtree(previous)
+        else:
+            temporary.rename(folder)
+    except BaseException:
+        shutil.rmtree(temporary, ignore_errors=True)
+        raise
+    return written
+
+
+def _draw(study: StudyResult, folder: Path, name_shown: str) -> list[str]:
+    """Every figure of ``study`` into ``folder``; the paths returned are ``<name_shown>/<file>``."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    folder.mkdir(parents=True, exist_ok=True)
     written: list[str] = []
     spec = study.spec
     styles = {c: s for c, s in zip(spec.classes, ["-", "--", ":", "-.", (0, (5, 1)), (0, (1, 3))])}
@@ -69,7 +93,7 @@ def write_figures(study: StudyResult, folder: Path) -> list[str]:
             path = folder / f"{bridge.name}_{name}.png"
             _save(fig, path)
             plt.close(fig)
-            written.append(f"{folder.name}/{path.name}")
+            written.append(f"{name_shown}/{path.name}")
         supports = [sum(bridge.spans[:i]) for i in range(1, len(bridge.spans))]
         kinds = ["sagging", "hogging"] if supports else ["sagging"]  # no hogging region on a single span
         fig, axes = plt.subplots(len(kinds), 1, figsize=(7.5, 3.0 * len(kinds) + 0.6), sharex=True, squeeze=False)
@@ -91,5 +115,5 @@ def write_figures(study: StudyResult, folder: Path) -> list[str]:
         path = folder / f"{bridge.name}_max_moment_x.png"
         _save(fig, path)
         plt.close(fig)
-        written.append(f"{folder.name}/{path.name}")
+        written.append(f"{name_shown}/{path.name}")
     return written

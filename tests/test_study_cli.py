@@ -357,3 +357,31 @@ def test_resume_detects_a_corrupt_unit_recomputes_it_and_gives_the_same_numbers(
     # an intact store is taken as it is: nothing recomputed, nothing reported
     status, out, err = run_cli(capsys, "sweep", *SMALL, "--out", str(resumed), "--workers", "1", "--resume")
     assert status == 0 and err == ""
+
+
+def test_ctrl_c_while_drawing_figures_leaves_no_partial_folder(capsys, tmp_path, monkeypatch):
+    """The figures are drawn into a temporary folder that replaces figures/ whole when complete."""
+    from explorer import study_figures
+
+    config = tmp_path / "one.toml"
+    config.write_text('bridges = ["simply-supported-15"]\nvehicles = ["moving-force"]\nclasses = ["A"]\n'
+                      'speeds = [100]\nprofiles = 1\napproach = 1.0\n')
+    out = tmp_path / "o"
+    status, _, err = run_cli(capsys, "study", "--config", str(config), "--out", str(out), "--quiet")
+    assert status == 0, err
+    before = {p.name: p.read_bytes() for p in (out / "figures").iterdir()}
+    assert before
+    real_save, saved = study_figures._save, []
+
+    def save_once_then_interrupt(fig, path):
+        if saved:
+            raise KeyboardInterrupt
+        saved.append(path)
+        real_save(fig, path)
+
+    monkeypatch.setattr(study_figures, "_save", save_once_then_interrupt)
+    status, _, err = run_cli(capsys, "study", "--config", str(config), "--out", str(out), "--quiet", "--resume")
+    assert status == 130 and saved                                 # one figure was drawn, then Ctrl-C
+    assert saved[0].parent != out / "figures"                      # ... elsewhere than in figures/
+    assert {p.name: p.read_bytes() for p in (out / "figures").iterdir()} == before
+    assert sorted(p.name for p in out.iterdir() if p.name.startswith(".")) == []
