@@ -42,6 +42,7 @@ class ClientSession:
         self.output_dir = output_dir
         self.settings = settings or ss.Settings()
         self.lock = threading.RLock()
+        self._request_lock = threading.Lock()    # one settings change at a time (:meth:`request`)
         self.panels = Panels(client.gui, self.settings)
         self.view = SceneView(client.scene)
         self.playback = ss.Playback()
@@ -106,13 +107,18 @@ class ClientSession:
         return path
 
     def request(self, **changes) -> int:
-        """Queue a re-simulation with ``changes`` to the settings; raises :class:`InputError` if out of range."""
-        new = self.settings.replace(**changes)
-        if new == self.settings and self.simulator.generation > 0:
-            return self.simulator.generation      # nothing changed: no new run
-        generation = self.simulator.request(new)   # validates first
-        self.settings = new
-        return generation
+        """Queue a re-simulation with ``changes`` to the settings; raises :class:`InputError` if out of range.
+
+        Serialised: GUI callbacks run concurrently on viser's thread pool, and the settings shown must
+        always be those of the simulator's latest request (the last value accepted).
+        """
+        with self._request_lock:
+            new = self.settings.replace(**changes)
+            if new == self.settings and self.simulator.generation > 0:
+                return self.simulator.generation      # nothing changed: no new run
+            generation = self.simulator.request(new)   # validates first
+            self.settings = new
+            return generation
 
     def settled(self) -> bool:
         """True when no re-simulation is queued or running and no finished run waits to be swapped in."""

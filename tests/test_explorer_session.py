@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -128,3 +129,55 @@ def test_playback_clock():
     clock.seek(2.5)
     assert clock.t == 2.5
     assert ss.step_index(np.arange(0, 1.0, 0.002), 0.5011) == 251
+
+
+def test_concurrent_requests_leave_the_settings_of_the_latest_request(monkeypatch):
+    """GUI callbacks run concurrently (viser's thread pool). Request A is queued first and then held
+    until request B, from another thread, has either finished or is waiting for A: A must not
+    overwrite B's newer settings, so the session shows what the simulator will run last."""
+    from explorer.client_session import ClientSession
+
+    class ObservedLock:
+        """A lock that tells when a second thread has to wait for it."""
+
+        def __init__(self):
+            self._lock, self.contended = threading.Lock(), threading.Event()
+
+        def __enter__(self):
+            if not self._lock.acquire(blocking=False):
+                self.contended.set()
+                self._lock.acquire()
+            return self
+
+        def __exit__(self, *exc):
+            self._lock.release()
+
+    queued, real_request = {}, ss.Simulator.request
+    session = object.__new__(ClientSession)                          # only what request() uses
+    session.settings, session._request_lock = ss.Settings(), ObservedLock()
+    session.simulator = ss.Simulator(on_ready=lambda *a: None)
+    monkeypatch.setattr(ss.Simulator, "_work", lambda self: None)   # nothing is simulated
+    b_done = threading.Event()
+
+    def request_b():
+        session.request(speed_kmh=50.0)
+        b_done.set()
+
+    def held_request(self, settings):
+        generation = real_request(self, settings)
+        queued[generation] = settings
+        if settings.speed_kmh == 40.0:                               # A, queued: let B run now
+            b = threading.Thread(target=request_b)
+            b.start()
+            wait_until(lambda: b_done.is_set() or session._request_lock.contended.is_set(),
+                       what="request B to finish or to wait for A")
+            held.append(b)
+        return generation
+
+    held: list = []
+    monkeypatch.setattr(ss.Simulator, "request", held_request)
+    session.request(speed_kmh=40.0)
+    held[0].join()
+    latest = queued[max(queued)]
+    assert latest.speed_kmh == 50.0
+    assert session.settings == latest and session.simulator._pending == latest
