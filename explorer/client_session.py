@@ -7,6 +7,7 @@ of the scene, paced at :data:`FRAME_RATE` frames per second.
 
 from __future__ import annotations
 
+import math
 import threading
 import time
 
@@ -27,6 +28,37 @@ FRAME_RATE = 40.0        # frames per second streamed to the browser
 SLOW_RATE = 8.0          # per second: plot markers, time slider, clock text
 MAX_SWEEP_SPEEDS = 60
 FOLLOW_AHEAD_M = 4.0     # the follow camera looks this far ahead of the truck (the panel covers the right)
+
+
+MAX_MESSAGE = 160        # characters of a rejection message shown (a forged 1 MB value is not echoed)
+
+
+def shorten(text: str, limit: int = MAX_MESSAGE) -> str:
+    """``text`` cut to ``limit`` characters (with an ellipsis)."""
+    return text if len(text) <= limit else text[: limit - 1] + "…"
+
+
+def wrong_type(current, value) -> str | None:
+    """Why ``value`` cannot replace ``current`` (a control's value), or ``None``: numbers must stay
+    numbers (not text, not a bool), text text, a flag a flag, a tuple a list of as many numbers."""
+    def number(x) -> bool:
+        return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+    shown = shorten(repr(value), 40)
+    if isinstance(current, bool):
+        return None if isinstance(value, bool) else f"expected true or false, got {shown}"
+    if number(current):
+        if not number(value):
+            return f"expected a number, got {shown}"
+        if isinstance(current, int) and not (math.isfinite(value) and value == int(value)):
+            return f"expected a whole number, got {shown}"
+        return None
+    if isinstance(current, str):
+        return None if isinstance(value, str) else f"expected text, got {shown}"
+    if isinstance(current, tuple):
+        ok = isinstance(value, (list, tuple)) and len(value) == len(current) and all(map(number, value))
+        return None if ok else f"expected {len(current)} numbers, got {shown}"
+    return None
 
 
 def _run_key(run: ScenarioRun) -> tuple:
@@ -68,6 +100,7 @@ class ClientSession:
                                                      hint="write the run on screen to a .rrd file in the output folder")
             self.saved_text = client.gui.add_markdown("")
         self.saved: list = []                  # paths of the recordings this session saved
+        self._guard_value_types()
         self._wire()
         self.request()
         self._thread = threading.Thread(target=self._stream, name=f"vbi-stream-{client.client_id}", daemon=True)
@@ -136,19 +169,50 @@ class ClientSession:
 
     # -- callbacks --------------------------------------------------------------
     def _reject(self, message: str) -> None:
+        message = shorten(message)
         self.rejected.append(message)
         self.panels.status.content = f"**Rejected**: {message}"
 
+    def _guard_value_types(self) -> None:
+        """Check the type of every value a client sends before viser casts it to the control's type
+        (viser would turn "100" into 100.0 and fail inside its own loop on "abc", None or a list):
+        a value of another type is rejected with a message in the panel and the control keeps the
+        value in force."""
+        from viser import _messages
+
+        gui = self.client.gui
+        interface, original = gui._websock_interface, gui._handle_gui_updates
+
+        async def checked(client_id, message) -> None:
+            handle = gui._gui_input_handle_from_uuid.get(message.uuid)
+            if handle is not None and "value" in message.updates:
+                problem = wrong_type(handle._impl.value, message.updates["value"])
+                if problem:
+                    self._reject(f"{handle.label}: {problem}")
+                    return
+            await original(client_id, message)
+
+        interface.unregister_handler(_messages.GuiUpdateMessage, original)
+        interface.register_handler(_messages.GuiUpdateMessage, checked)
+
     def _control(self, handle, apply) -> None:
-        """Register ``apply(value)`` for a control; programmatic assignments (no client) are ignored."""
+        """Register ``apply(value)`` for a control; programmatic assignments (no client) are not applied.
+
+        A value ``apply`` rejects is reported in the panel and the control is set back to the value in
+        force (the last one accepted or assigned), so the field, the slider and the run agree."""
+        in_force = [handle.value]
+
         @handle.on_update
         def _(event) -> None:
             if event.client is None:
+                in_force[0] = handle.value
                 return
             try:
                 apply(handle.value)
+                in_force[0] = handle.value
             except InputError as exc:
                 self._reject(str(exc))
+                handle.value = in_force[0]
 
     def _wire(self) -> None:
         p = self.panels

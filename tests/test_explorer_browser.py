@@ -291,6 +291,47 @@ def test_invalid_values_reaching_the_server_are_rejected(tab, app):
     assert session.run_settings.speed_kmh == 87.0 and session.run_settings.spans == (15.0, 15.0, 15.0)
 
 
+def test_values_of_the_wrong_type_are_rejected_in_the_panel_without_a_server_error(tab, app):
+    """What a modified client could send, through the connection's own message dispatch: the handler
+    returns normally (no exception in viser's loop), the panel says why, nothing is simulated and
+    a huge text is not echoed whole."""
+    page, session = tab
+    from viser import _messages
+
+    wait_for(session.settled, what="the session to settle")
+    generation, runs = session.simulator.generation, len(session.shown)
+    gui = session.client.gui
+    p = session.panels
+
+    def send(handle, value):
+        message = _messages.GuiUpdateMessage(handle._impl.uuid, {"value": value})
+        dispatch = gui._websock_interface._handle_incoming_message(session.client.client_id, message)
+        asyncio.run_coroutine_threadsafe(dispatch, gui._event_loop).result(10)   # raises if the server failed
+
+    for handle, value, expected in ((p.speed, "abc", "Speed [km/h]: expected a number, got 'abc'"),
+                                    (p.speed, None, "Speed [km/h]: expected a number, got None"),
+                                    (p.speed, [1, 2], "Speed [km/h]: expected a number, got [1, 2]"),
+                                    (p.speed, "100", "Speed [km/h]: expected a number, got '100'"),
+                                    (p.deck_scale, float("nan"), "Deflection exaggeration ×: expected a whole number"),
+                                    (p.seed, 1.5, "Profile seed: expected a whole number, got 1.5")):
+        before = len(session.rejected)
+        send(handle, value)
+        wait_for(lambda: len(session.rejected) > before, what=f"the rejection of {value!r}")
+        assert session.rejected[-1].startswith(expected.split(": ", 1)[0]) and expected.split(": ", 1)[1][:20] in \
+            session.rejected[-1], session.rejected[-1]
+    huge = "15, " * 250_000
+    before = len(session.rejected)
+    send(p.spans, huge)
+    choose(page, "Span layout", "custom")
+    wait_for(lambda: len(session.rejected) > before, what="the rejection of the huge spans text")
+    assert session.rejected[-1].startswith("spans: ") and len(session.rejected[-1]) <= 160
+    page.get_by_text("Rejected").wait_for()
+    wait_for(session.settled, what="the session to settle")
+    assert session.simulator.generation == generation and len(session.shown) == runs
+    assert p.layout.value != "custom"                  # the rejected layout was set back to the one in force
+    send(p.spans, "15, 20")                            # leave the text as the next tests expect it
+
+
 def test_two_browser_contexts_keep_independent_scenarios(browser, app, tab):
     page, session = tab
     context, page2, session2 = open_tab(browser, app)
