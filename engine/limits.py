@@ -20,6 +20,7 @@ ROAD_SPACING = 0.01              # m, the road profiles' sample spacing (engine.
 MODEL_DENSE_MATRICES = 10        # (n_free, n_free) float64 arrays alive while a model is built
 SECONDS_PER_DOF3 = 3e-9          # dense generalised eigen-solution, one core
 SECONDS_PER_PROFILE_STEP = 4e-7  # one profile through one coupled step with its reduction, one core
+SECONDS_PER_STEP = 8e-6          # what a step costs whatever the number of profiles (one crossing: ~20 ms)
 OVERHEAD = 1.5                   # temporaries on top of the arrays counted
 
 
@@ -67,7 +68,7 @@ def run_estimate(bridge, vehicle, speed: float, approach: float, dt: float, n_pr
         per_step += n_profiles * (2 * nodes + 6 * axles + 2 * n_v)  # moments, deflections, tyres, vehicle
     floats = steps * per_step + samples * n_profiles * 6 + 8.0 * dofs * nodes
     what = f"this crossing ({steps:.3g} steps of {dt:g} s x {n_profiles} profile(s))"
-    return Estimate(what, OVERHEAD * 8.0 * floats, SECONDS_PER_PROFILE_STEP * steps * n_profiles)
+    return Estimate(what, OVERHEAD * 8.0 * floats, steps * (SECONDS_PER_STEP + SECONDS_PER_PROFILE_STEP * n_profiles))
 
 
 def check_memory(estimate: Estimate, max_memory_gib: float = DEFAULT_MAX_MEMORY_GIB) -> None:

@@ -100,8 +100,28 @@ def validate_spans(spans, shown=None) -> tuple[float, ...]:
     return tuple(float(s) for s in spans)
 
 
+SESSION_SECONDS = 10.0    # a session's run (model included) must take less than this, estimated
+SESSION_MEMORY_GIB = 1.0  # ... and fit in this much memory: a lecture hall shares one server
+
+
+def check_session_budget(settings: Settings) -> None:
+    """Refuse a run whose estimate (:mod:`engine.limits`: model and crossing with histories) exceeds a
+    session's budget, saying what it would cost and what makes it smaller."""
+    from engine import limits
+
+    bridge, vehicle = bridge_for(settings.spans), load_vehicle(settings.vehicle)
+    model = limits.model_estimate(bridge)
+    run = limits.run_estimate(bridge, vehicle, settings.speed_kmh * KMH, APPROACH_M, 0.002, 1, histories=True)
+    seconds, memory = model.seconds + run.seconds, model.bytes + run.bytes
+    if seconds > SESSION_SECONDS or memory > SESSION_MEMORY_GIB * limits.GIB:
+        raise InputError(f"run: this run would take {limits.format_duration(seconds)} and {limits.approx(memory)}, "
+                         f"more than a session may use ({SESSION_SECONDS:g} s, {SESSION_MEMORY_GIB:g} GiB); "
+                         f"choose a higher speed or shorter spans")
+
+
 def validate(settings: Settings) -> Settings:
-    """Check every field against the controls' ranges; raises :class:`InputError` naming the field."""
+    """Check every field against the controls' ranges and the run against the session's budget;
+    raises :class:`InputError` naming the field."""
     validate_spans(settings.spans)
     if settings.vehicle not in preset_names("vehicles"):
         raise InputError(f"vehicle: unknown {settings.vehicle!r} (choose from {', '.join(preset_names('vehicles'))})")
@@ -111,6 +131,7 @@ def validate(settings: Settings) -> Settings:
     _in_range("bump height", settings.bump_height, *BUMP_HEIGHT_M, "m")
     _integer("seed", settings.seed, *SEED)
     _integer("profile", settings.profile, 0, MAX_PROFILE)
+    check_session_budget(settings)
     return settings
 
 

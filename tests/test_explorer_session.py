@@ -181,3 +181,18 @@ def test_concurrent_requests_leave_the_settings_of_the_latest_request(monkeypatc
     latest = queued[max(queued)]
     assert latest.speed_kmh == 50.0
     assert session.settings == latest and session.simulator._pending == latest
+
+
+def test_a_run_past_the_session_budget_is_refused_with_its_estimate():
+    """Five 60 m spans at 5 km/h: 148,000 steps of histories (about 3 GiB) would block a lecture hall's
+    server; it is refused before anything is built, the same layout at 60 km/h is not."""
+    heavy = ss.Settings(spans=(60.0,) * 5, speed_kmh=5.0, vehicle="5-axle")
+    with pytest.raises(InputError, match=r"^run: this run would take ≈ .* and ≈ 3\.\d+ GiB, more than a session "
+                                         r"may use \(10 s, 1 GiB\); choose a higher speed or shorter spans$"):
+        ss.validate(heavy)
+    sim = ss.Simulator(on_ready=lambda *a: None)
+    with pytest.raises(InputError):
+        sim.request(heavy)
+    assert sim.generation == 0 and sim._thread is None          # nothing queued, nothing started
+    ss.validate(heavy.replace(speed_kmh=60.0))
+    ss.validate(ss.Settings(speed_kmh=5.0))                       # the default layout at the slowest speed
