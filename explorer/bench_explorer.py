@@ -58,6 +58,15 @@ def _wait(condition, timeout: float = 60.0, app=None) -> None:
         time.sleep(0.002)
 
 
+LECTURE_HALL = 30   # clients
+
+
+def targets(clients: int) -> tuple[float, float]:
+    """(every control change → run ready, s; frames per second per client): a small group (≤ 5 tabs)
+    should see no lag; a lecture hall of :data:`LECTURE_HALL` is served if it stays usable."""
+    return (0.100, 30.0) if clients <= 5 else (0.500, 10.0)
+
+
 def run_explorer_benchmarks(repeat: int = 7, clients: int = 5, seconds: float = 5.0) -> dict:
     """Run the explorer cases; returns a JSON-ready dict (times in s, rates in frames/s)."""
     from .app import ExplorerApp
@@ -101,8 +110,8 @@ def run_explorer_benchmarks(repeat: int = 7, clients: int = 5, seconds: float = 
         "case": {"bridge_spans_m": list(case.spans), "vehicle": case.vehicle, "road": case.road,
                  "clients": clients, "seconds": seconds},
         "control_to_run_ready": {"median_s": statistics.median(latencies), "max_s": max(latencies),
-                                 "repeat": repeat, "target_max_s": 0.100},
-        "frame_rate": {"per_client_fps": fps, "min_fps": min(fps), "target_fps": 30.0,
+                                 "repeat": repeat, "target_max_s": targets(clients)[0]},
+        "frame_rate": {"per_client_fps": fps, "min_fps": min(fps), "target_fps": targets(clients)[1],
                        "per_client_mb_per_s": mbytes},
     }
 
@@ -114,7 +123,7 @@ def format_text(results: dict) -> str:
         f"{c['clients']} clients streaming",
         f"  control change -> new run ready: median {lat['median_s'] * 1e3:6.1f} ms  (max {lat['max_s'] * 1e3:.1f} ms, "
         f"target: every swap <= {lat['target_max_s'] * 1e3:.0f} ms)",
-        f"  frame rate per client: min {fr['min_fps']:.1f} fps  (all: "
-        f"{', '.join(f'{f:.1f}' for f in fr['per_client_fps'])}; target >= {fr['target_fps']:.0f} fps; "
+        f"  frame rate per client: min {fr['min_fps']:.1f} fps  (median "
+        f"{statistics.median(fr['per_client_fps']):.1f}; target >= {fr['target_fps']:.0f} fps; "
         f"{statistics.mean(fr['per_client_mb_per_s']):.2f} MB/s each)",
     ])

@@ -96,6 +96,8 @@ def build_parser() -> argparse.ArgumentParser:
                             "speeds (default paper)")
     bench.add_argument("--explorer", action="store_true",
                        help="also time the explorer: control change to new run, frame rate with 5 clients")
+    bench.add_argument("--clients", metavar="N",
+                       help="with --explorer: streaming clients (default 5; 30 for a lecture hall)")
     bench.add_argument("--startup", action="store_true",
                        help="also time whole `vbi run` processes with a cold and a warm compile cache")
 
@@ -240,8 +242,12 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
     for name in ("workers", "profiles", "speeds"):
         only_with(args, name, args.study, "with --study")
-    for name in ("repeat", "explorer", "startup"):
+    for name in ("repeat", "explorer", "startup", "clients"):
         only_with(args, name, not args.study, "without --study (it times the single crossings)")
+    only_with(args, "clients", args.explorer, "with --explorer")
+    clients = integer("clients", args.clients or "5")
+    if not 1 <= clients <= 100:
+        raise InputError(f"clients: must be in 1..100, got {args.clients!r}")
     if args.study:
         results = bench.run_study_benchmark(args.workers or "auto", args.profiles, args.speeds)
         print(json.dumps(results, indent=2) if args.json else bench.format_study_text(results))
@@ -254,7 +260,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     if args.explorer:
         from . import bench_explorer
 
-        results["explorer"] = bench_explorer.run_explorer_benchmarks(repeat)
+        results["explorer"] = bench_explorer.run_explorer_benchmarks(repeat, clients=clients)
         text += "\n" + bench_explorer.format_text(results["explorer"])
     print(json.dumps(results, indent=2) if args.json else text)
     return 0

@@ -51,8 +51,23 @@ def test_bench_study_covers_the_whole_job(capsys):
     (["bench", "--study", "--repeat", "3"], "vbi: error: repeat: --repeat applies only without --study"),
     (["bench", "--study", "--startup"], "vbi: error: startup: --startup applies only without --study"),
     (["bench", "--study", "--explorer"], "vbi: error: explorer: --explorer applies only without --study"),
+    (["bench", "--clients", "30"], "vbi: error: clients: --clients applies only with --explorer"),
+    (["bench", "--explorer", "--clients", "0"], "vbi: error: clients: must be in 1..100, got '0'"),
 ])
 def test_bad_bench_options(argv, message, capsys):
     assert main(argv) == 2
     out, err = capsys.readouterr()
     assert out == "" and err.startswith(message) and err.count("\n") == 1
+
+
+def test_explorer_benchmark_measures_every_client_and_states_its_targets():
+    from explorer import bench_explorer
+
+    assert bench_explorer.targets(5) == (0.100, 30.0) and bench_explorer.targets(30) == (0.500, 10.0)
+    results = bench_explorer.run_explorer_benchmarks(repeat=1, clients=2, seconds=0.5)
+    assert results["case"]["clients"] == 2 and len(results["frame_rate"]["per_client_fps"]) == 2
+    assert results["control_to_run_ready"]["target_max_s"] == 0.100
+    assert 0 < results["control_to_run_ready"]["median_s"] <= results["control_to_run_ready"]["max_s"]
+    assert min(results["frame_rate"]["per_client_fps"]) > 0
+    text = bench_explorer.format_text(results)
+    assert "2 clients streaming" in text and "target >= 30 fps" in text
