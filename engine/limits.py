@@ -48,13 +48,15 @@ def model_estimate(bridge) -> Estimate:
 
 
 def crossing_steps(bridge_length: float, vehicle_length: float, speed: float, approach: float, dt: float) -> float:
-    """Time steps of a crossing (float: may be astronomically large for absurd settings)."""
+    """Time steps of a crossing — the count of :func:`engine.march.crossing_grid`, without building the
+    grid, which for absurd settings would not fit in memory (lengths in m, ``speed`` m/s, ``dt`` s)."""
     return math.ceil((approach + bridge_length + vehicle_length) / (speed * dt) - 1e-9) if speed * dt > 0 else math.inf
 
 
 def run_estimate(bridge, vehicle, speed: float, approach: float, dt: float, n_profiles: int,
                  histories: bool) -> Estimate:
-    """One crossing of ``n_profiles`` profiles at ``speed`` (m/s): time grid, roads, outputs."""
+    """One crossing of ``n_profiles`` profiles at ``speed`` (m/s) after ``approach`` (m) with steps of
+    ``dt`` (s): its time grid, roads and, with ``histories``, every per-step output."""
     nodes, dofs = model_dofs(bridge)
     length = sum(bridge.spans)
     try:
@@ -92,6 +94,7 @@ def approx(n: float) -> str:
 
 
 def format_bytes(n: float) -> str:
+    """``n`` bytes as ``571 GiB``, ``2.1 MiB``, …"""
     if not math.isfinite(n) or n >= 1e9 * GIB:
         return "more than 1e9 GiB"
     if n >= 1e6 * GIB:
