@@ -134,6 +134,8 @@ def _scenario(args: argparse.Namespace):
     for name in ("roughness", "seed"):
         only_with(args, name, not chosen, f"to a random road, not with --{chosen[0]}" if chosen else "")
     only_with(args, "theta", args.integrator == "wilson", "with --integrator wilson")
+    if not chosen:
+        only_with(args, "seed", args.roughness != "smooth", "to a rough road, not with --roughness smooth")
     if args.profile:
         from engine.errors import check_input_file
 

@@ -77,7 +77,7 @@ def add_parsers(sub) -> None:
                        help=f"{SPEEDS_HELP} (default %(default)s)")
     sweep.add_argument("--profiles", default=DEFAULT_PROFILES, metavar="N",
                        help="random profiles per speed (default %(default)s)")
-    sweep.add_argument("--seed", default="1", metavar="N", help="random seed of the profiles (default %(default)s)")
+    sweep.add_argument("--seed", metavar="N", help="random seed of the profiles (default 1; not with smooth)")
     sweep.add_argument("--approach", default="100", metavar="M", help="road before the bridge in m (default %(default)s)")
     integrator_options(sweep)
     solver_options(sweep)
@@ -227,9 +227,10 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from engine.study import speed_range
 
     only_with(args, "theta", args.integrator == "wilson", "with --integrator wilson")
+    only_with(args, "seed", args.roughness != "smooth", "to a rough road, not with --roughness smooth")
     speeds = speed_range(args.speeds)
     units = sweep_units(bridge, vehicle, args.roughness, speeds, _number("profiles", args.profiles, int),
-                        _number("seed", args.seed, int), _number("approach", args.approach),
+                        _number("seed", args.seed or "1", int), _number("approach", args.approach),
                         _number("dt", args.dt), args.integrator, _number("theta", args.theta or str(WILSON_THETA)), args.modes,
                         args.contact)
     out = _out_folder(args.out, required=False)

@@ -236,6 +236,8 @@ def bad_inputs(tmp_path):
         (["run", "--bump", "0.05", "1", "--roughness", "C"], "roughness: --roughness applies only to a random road, not with --bump"),
         (["run", "--ramp", "0.05", "1", "--seed", "4"], "seed: --seed applies only to a random road, not with --ramp"),
         (["run", "--integrator", "newmark", "--theta", "1.4"], "theta: --theta applies only with --integrator wilson"),
+        (["run", "--roughness", "smooth", "--seed", "3"],
+         "seed: --seed applies only to a rough road, not with --roughness smooth"),
         # bodies, axles and spans are counted from 1, as `body = 1` in the TOML and the reports do
         (["run", "--vehicle", vehicle(ONE_AXLE_BODY)], "body 1: a body needs at least two axles to fix its pitch, got 1"),
         (["run", "--vehicle", vehicle(TWO_AXLES.replace("tyre_stiffness = 2e6", "tyre_stiffness = -1"))],

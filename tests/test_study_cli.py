@@ -267,6 +267,8 @@ def test_study_overrides_reduce_the_paper_study(capsys, tmp_path):
     (["study", "--paper", "--scheduler", "tcp://127.0.0.1:9", "--scheduler-timeout", "0.5"], "scheduler: cannot reach"),
     (["study"], "study: choose --paper or --config"),
     (["sweep", "--integrator", "newmark", "--theta", "1.4"], "theta: --theta applies only with --integrator wilson"),
+    (["sweep", "--roughness", "smooth", "--seed", "3"],
+     "seed: --seed applies only to a rough road, not with --roughness smooth"),
     (["sweep", "--scheduler-timeout", "5"], "scheduler-timeout: --scheduler-timeout applies only with --scheduler"),
     (["study", "--paper", "--scheduler-timeout", "5"],
      "scheduler-timeout: --scheduler-timeout applies only with --scheduler"),
