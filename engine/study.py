@@ -30,14 +30,14 @@ import time
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Iterable
+from typing import Callable, Iterable
 
 import numpy as np
 
+from .batch import speed_factors
 from .bridge import Bridge
 from .errors import InputError, check_finite_result
 from .integrators import WILSON_THETA
-from .batch import speed_factors
 from .scenario import DEFAULT_CONTACT, DEFAULT_MODES, KMH, RoadSpec, Scenario
 from .vehicle import Vehicle
 
@@ -142,36 +142,6 @@ class SweepResult:
                         road=RoadSpec(roughness=self.roughness, seed=self.seed), approach=self.approach,
                         integrator=self.integrator, dt=self.dt, theta=self.theta, modes=self.modes,
                         contact=self.contact)
-
-    def to_dataframe(self, summary: bool = False):
-        """A pandas DataFrame (pandas must be installed).
-
-        ``summary=False``: one row per (speed, profile) with ``speed_kmh``, ``profile``, every
-        factor and ``max_sagging_x_m``/``max_hogging_x_m``. ``summary=True``: one row per speed
-        with ``<factor>_mean`` and ``<factor>_std`` columns (and the same for the two locations).
-        """
-        pd = _pandas()
-        n_s, n_p = len(self.speeds_kmh), self.n_profiles
-        if summary:
-            columns: dict[str, Any] = {"speed_kmh": self.speeds_kmh}
-            for name in [*self.values, *LOCATION_KEYS]:
-                label = f"{name}_m" if name in LOCATION_KEYS else name
-                columns[f"{label}_mean"] = self.mean(name)
-                columns[f"{label}_std"] = self.std(name)
-            return pd.DataFrame(columns)
-        columns = {"speed_kmh": np.repeat(self.speeds_kmh, n_p), "profile": np.tile(np.arange(n_p), n_s)}
-        columns |= {name: v.reshape(-1) for name, v in self.values.items()}
-        columns |= {"max_sagging_x_m": self.max_sagging_x.reshape(-1), "max_hogging_x_m": self.max_hogging_x.reshape(-1)}
-        return pd.DataFrame(columns)
-
-
-def _pandas():
-    try:
-        import pandas
-    except ImportError:
-        raise ImportError("to_dataframe() needs pandas: pip install pandas") from None
-    return pandas
-
 
 # ---------------------------------------------------------------------------
 # inputs
@@ -348,7 +318,7 @@ def sweep(bridge: Bridge | str, vehicle: Vehicle | str, roughness: str, speeds_k
           seed: int = 1, approach: float = 100.0, dt: float = 0.002, integrator: str = "wilson",
           theta: float = WILSON_THETA, modes: str | int = DEFAULT_MODES, contact: str = DEFAULT_CONTACT, *,
           workers: int = 1, scheduler=None, store=None, resume: bool = False,
-          progress: bool | Callable = False) -> SweepResult:
+          progress: Callable | None = None) -> SweepResult:
     """Cross ``n_profiles`` random profiles of class ``roughness`` at every speed.
 
     Parameters
@@ -365,7 +335,8 @@ def sweep(bridge: Bridge | str, vehicle: Vehicle | str, roughness: str, speeds_k
     scheduler : a Dask ``distributed.Client`` or a scheduler address (``"tcp://host:8786"``).
     store : a folder (or :class:`~engine.study_store.UnitStore`) where every finished unit is saved.
     resume : skip units already saved in ``store`` with identical settings.
-    progress : ``True`` for a tqdm bar on stderr, or a callable ``(unit, done, total)``.
+    progress : ``None``, or a callable ``(unit, done, total)`` (see :func:`engine.study_exec.execute`;
+        ``explorer.progress.ProgressBar()`` is the command line's tqdm bar).
 
     Every speed is one batch of all the profiles (one work unit), so the numbers do not depend
     on ``workers``, ``scheduler`` or a resumed run: they are bit-identical.
@@ -424,7 +395,7 @@ def _combine_units(units: list[WorkUnit], rows: list[dict[str, np.ndarray]]) -> 
 
 
 def execute_units(units: list[WorkUnit], *, workers: int = 1, scheduler=None, store=None, resume: bool = False,
-                  progress: bool | Callable = False, loaded: list | None = None) -> list[dict[str, np.ndarray]]:
+                  progress: Callable | None = None, loaded: list | None = None) -> list[dict[str, np.ndarray]]:
     """Results of ``units`` (same order), computed here, in local processes or on Dask.
 
     See :func:`engine.study_exec.execute` (Ctrl-C stops the workers; finished units stay in ``store``).
@@ -592,21 +563,10 @@ class StudyResult:
     def n_simulations(self) -> int:
         return sum(s.n_simulations for s in self.sweeps.values())
 
-    def to_dataframe(self, summary: bool = False):
-        """All sweeps in one pandas DataFrame with ``bridge``, ``vehicle``, ``roughness`` columns first."""
-        pd = _pandas()
-        frames = []
-        for (b, v, c), result in self.sweeps.items():
-            frame = result.to_dataframe(summary=summary)
-            frame.insert(0, "roughness", c)
-            frame.insert(0, "vehicle", v)
-            frame.insert(0, "bridge", b)
-            frames.append(frame)
-        return pd.concat(frames, ignore_index=True)
 
 
 def run_study(spec: StudySpec, *, workers: int = 1, scheduler=None, store=None, resume: bool = False,
-              progress: bool | Callable = False) -> StudyResult:
+              progress: Callable | None = None) -> StudyResult:
     """Run every work unit of ``spec`` (see :func:`sweep` for the options) and group them into sweeps."""
     start = time.perf_counter()
     units = spec.units()

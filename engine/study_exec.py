@@ -19,7 +19,6 @@ import multiprocessing
 import os
 import re
 import signal
-import sys
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Callable
 
@@ -84,37 +83,8 @@ def connect(address: str, timeout: float = DEFAULT_SCHEDULER_TIMEOUT):
             logger.setLevel(level)
 
 
-class _Progress:
-    """A tqdm bar on stderr counting simulations: ``simulations 59700/82400  72%|███  | 0:21 elapsed, about
-    0:08 left`` — the count and the percentage are both simulations; only the estimate of the time left
-    weights each unit by its cost (steps × profiles), since the slowest units run first."""
-
-    def __init__(self, units, done: list[bool]) -> None:
-        from tqdm import tqdm
-
-        self.total_sims = sum(u.n_profiles for u in units)
-        self.total_cost = sum(u.cost for u in units) or 1.0
-        self.cost_done = sum(u.cost for u, d in zip(units, done) if d)
-        self.cost_at_start = self.cost_done
-        self.bar = tqdm(total=self.total_sims, initial=sum(u.n_profiles for u, d in zip(units, done) if d),
-                        file=sys.stderr, dynamic_ncols=True, desc="", mininterval=0, miniters=1,
-                        bar_format="simulations {n}/{total} {percentage:3.0f}%|{bar}| {elapsed} elapsed{desc}")
-
-    def __call__(self, unit, n_done: int, n_total: int) -> None:
-        self.cost_done += unit.cost
-        computed = self.cost_done - self.cost_at_start
-        elapsed = self.bar.format_dict["elapsed"]
-        if computed > 0 and elapsed > 0:
-            left = (self.total_cost - self.cost_done) * elapsed / computed
-            self.bar.set_description_str(f", about {self.bar.format_interval(left)} left", refresh=False)
-        self.bar.update(unit.n_profiles)
-
-    def close(self) -> None:
-        self.bar.close()
-
-
 def execute(units, *, workers: int = 1, scheduler=None, store=None, resume: bool = False,
-            progress: bool | Callable = False, loaded: list | None = None,
+            progress: Callable | None = None, loaded: list | None = None,
             scheduler_timeout: float = DEFAULT_SCHEDULER_TIMEOUT) -> list[dict[str, np.ndarray]]:
     """Results of every unit (in the order of ``units``).
 
@@ -127,7 +97,10 @@ def execute(units, *, workers: int = 1, scheduler=None, store=None, resume: bool
     scheduler : a ``distributed.Client`` or a scheduler address (connected with ``scheduler_timeout`` s).
     store : folder or :class:`UnitStore`; every finished unit is saved there at once.
     resume : take units already in ``store`` (same settings) instead of computing them.
-    progress : ``True`` for a tqdm bar on stderr, or a callable ``(unit, units done, units total)``.
+    progress : a callable ``(unit, units done, units total)`` called after every unit; if it has a
+        ``start(units, done)`` method, that is called first (``done``: one flag per unit, True for the
+        units taken from the store), and ``close()`` at the end if it has one. The command line's
+        tqdm bar is :class:`explorer.progress.ProgressBar`; the engine prints nothing.
     loaded : if a list, the units taken from the store are appended to it.
     """
     from .study import run_unit
@@ -155,8 +128,10 @@ def execute(units, *, workers: int = 1, scheduler=None, store=None, resume: bool
                 if results[i] is not None and loaded is not None:
                     loaded.append(unit)
         done = [r is not None for r in results]
-        bar = _Progress(units, done) if progress is True else None
-        report = bar if bar is not None else (progress if callable(progress) else None)
+        if progress is not None and not callable(progress):
+            raise InputError(f"progress: expected a callable (unit, done, total), got {progress!r}")
+        if hasattr(progress, "start"):
+            progress.start(units, done)
         todo = sorted((i for i, d in enumerate(done) if not d), key=lambda i: -units[i].cost)
         n_done = sum(done)
 
@@ -166,8 +141,8 @@ def execute(units, *, workers: int = 1, scheduler=None, store=None, resume: bool
                 store.save(units[i], row)
             results[i] = row
             n_done += 1
-            if report is not None:
-                report(units[i], n_done, len(units))
+            if progress is not None:
+                progress(units[i], n_done, len(units))
 
         try:
             if client is not None:
@@ -178,8 +153,8 @@ def execute(units, *, workers: int = 1, scheduler=None, store=None, resume: bool
                 for i in todo:
                     finished(i, run_unit(units[i]))
         finally:
-            if bar is not None:
-                bar.close()
+            if hasattr(progress, "close"):
+                progress.close()
         return results
     finally:
         if own_client:

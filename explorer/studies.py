@@ -30,6 +30,7 @@ from .cli_options import (
     subcommand,
 )
 from .cli_values import only_with
+from .progress import ProgressBar
 
 DEFAULT_SPEEDS = "paper"
 DEFAULT_PROFILES = "100"
@@ -243,7 +244,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     store = UnitStore(out / UNITS_FOLDER) if out is not None else None
     try:
         rows = execute_units(units, workers=workers, scheduler=client, store=store, resume=args.resume,
-                             progress=not args.quiet)
+                             progress=None if args.quiet else ProgressBar())
     except KeyboardInterrupt:
         return _interrupted(store, len(units))
     finally:
@@ -314,7 +315,7 @@ def cmd_study(args: argparse.Namespace) -> int:
     store = UnitStore(out / UNITS_FOLDER)
     try:
         study = run_study(spec, workers=workers, scheduler=client, store=store, resume=args.resume,
-                          progress=not args.quiet)
+                          progress=None if args.quiet else ProgressBar())
         _report_corrupt(store)
         figures, note = None, study_figures.MISSING_NOTE
         if study_figures.have_matplotlib():

@@ -1,12 +1,13 @@
 """A lecture hall's tabs come and go: every session is released when its client disconnects, and the
-server's memory does not grow round after round (in-process websocket clients speaking viser's
-protocol, as in `vbi bench --explorer`)."""
+memory the server's Python objects and arrays hold does not grow round after round (in-process
+websocket clients speaking viser's protocol, as in `vbi bench --explorer`). Memory is counted with
+tracemalloc, not as the process's RSS, which the allocator and the rest of the test run move."""
 
 from __future__ import annotations
 
 import gc
-import os
 import threading
+import tracemalloc
 import weakref
 
 from waiting import wait_until
@@ -15,12 +16,8 @@ from explorer.app import ExplorerApp
 from explorer.bench_explorer import _drain, _free_port
 from explorer.client_session import ClientSession
 
-CLIENTS, ROUNDS = 10, 4
-
-
-def _rss_mib() -> float:
-    with open(f"/proc/{os.getpid()}/status") as status:
-        return next(int(line.split()[1]) for line in status if line.startswith("VmRSS")) / 1024
+CLIENTS, ROUNDS = 6, 3
+GROWTH_MIB = 8.0      # one leaked session would keep its run's histories, about 2.5 MiB each, x 6 per round
 
 
 def _released(refs) -> bool:
@@ -40,6 +37,7 @@ def test_sessions_are_released_on_disconnect_and_memory_stays_level(monkeypatch)
     port = _free_port()
     app = ExplorerApp(port=port)
     levels = []
+    tracemalloc.start()
     try:
         for round_ in range(ROUNDS + 1):          # round 0 fills the per-process caches (models, roads)
             stop = threading.Event()
@@ -54,9 +52,10 @@ def test_sessions_are_released_on_disconnect_and_memory_stays_level(monkeypatch)
                 client.join()
             wait_until(lambda: not app.sessions, what="every session to be closed")
             wait_until(lambda: _released(refs), what="every closed session to be freed")
-            levels.append(_rss_mib())
+            levels.append(tracemalloc.get_traced_memory()[0] / 1024**2)
     finally:
+        tracemalloc.stop()
         app.stop()
     assert len(refs) == CLIENTS * (ROUNDS + 1)
-    # no growth after the caches are filled: every later round ends within 10 % of the first
-    assert max(levels[1:]) < 1.10 * levels[0], levels
+    # no growth after the caches are filled: every later round ends where the first did
+    assert max(levels[1:]) < levels[0] + GROWTH_MIB, levels

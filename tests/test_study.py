@@ -138,10 +138,12 @@ def test_study_groups_units_into_sweeps_and_exports_dataframes():
     assert study.n_simulations == 16
     one = sweep("simply-supported-15", "2-axle", "B", [60.0, 90.0], n_profiles=2, approach=3.0)
     np.testing.assert_array_equal(study.sweeps[("simply-supported-15", "2-axle", "B")].values["DAF"], one.values["DAF"])
-    frame = study.to_dataframe()
+    from explorer.tables import study_dataframe, sweep_dataframe
+
+    frame = study_dataframe(study)
     assert isinstance(frame, pd.DataFrame) and len(frame) == 16
     assert list(frame.columns[:5]) == ["bridge", "vehicle", "roughness", "speed_kmh", "profile"]
-    summary = one.to_dataframe(summary=True)
+    summary = sweep_dataframe(one, summary=True)
     assert summary["DAF_mean"].tolist() == one.mean("DAF").tolist()
     assert summary["max_sagging_x_m_std"].tolist() == one.std("max_sagging_x").tolist()
 

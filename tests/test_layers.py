@@ -1,0 +1,33 @@
+"""The engine is the physics only: no module of it imports a front-end library or the explorer,
+not even inside a function (progress is a callback; DataFrames are explorer.tables)."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+ENGINE = Path(__file__).resolve().parent.parent / "engine"
+FRONT_END = {"viser", "rerun", "trimesh", "tqdm", "pandas", "matplotlib", "explorer"}
+
+
+def imported_packages(path: Path) -> set[str]:
+    names = set()
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.Import):
+            names |= {alias.name.split(".")[0] for alias in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            names.add(node.module.split(".")[0])
+    return names
+
+
+def test_no_engine_module_imports_a_front_end_library():
+    modules = sorted(ENGINE.glob("*.py"))
+    assert len(modules) > 20
+    offenders = {path.name: sorted(imported_packages(path) & FRONT_END) for path in modules}
+    assert {name: found for name, found in offenders.items() if found} == {}
+
+
+def test_the_check_sees_imports_inside_functions(tmp_path):
+    sample = tmp_path / "sample.py"
+    sample.write_text("def f():\n    import tqdm\n    from pandas import DataFrame\n")
+    assert imported_packages(sample) & FRONT_END == {"tqdm", "pandas"}
