@@ -1,5 +1,44 @@
-"""vbi-explorer engine: vehicle–bridge interaction in pure numpy/scipy.
+"""vbi-explorer engine: vehicle–bridge interaction in numpy/scipy, with a numba time-stepping kernel.
 
-SI units inside (m, kg, s, N). Vertical displacements are positive upward,
-bending moments sagging positive. See the module docstrings for details.
+SI units inside (m, kg, s, N); vertical displacements are positive upward, bending moments sagging
+positive (docs/model.md). The names a notebook needs are importable from here, e.g.::
+
+    from engine import KMH, RoadSpec, Scenario, load_bridge, load_vehicle, run_scenario
+    run = run_scenario(Scenario(load_bridge("continuous-2x15"), load_vehicle("5-axle"), 100 * KMH))
+
+They are loaded on first use (``import engine`` itself imports nothing heavy).
 """
+
+from __future__ import annotations
+
+import importlib
+
+_EXPORTS = {
+    "Bridge": "bridge", "build_bridge_model": "bridge",
+    "Vehicle": "vehicle", "moving_force": "vehicle", "sprung_mass": "vehicle",
+    "load_bridge": "presets", "load_vehicle": "presets",
+    "iso8608_profiles": "road", "smooth_profile": "road", "bump_profile": "road", "ramp_profile": "road",
+    "load_profile_csv": "road",
+    "wilson": "integrators", "newmark": "integrators",
+    "KMH": "scenario", "RoadSpec": "scenario", "Scenario": "scenario", "run_scenario": "scenario",
+    "simulate": "simulate", "simulate_envelope": "simulate", "simulate_dense": "simulate",
+    "path_extent": "simulate", "lift_off_intervals": "simulate",
+    "static_envelope": "factors", "amplification_factors": "factors",
+    "sweep": "study", "sweep_speed": "study", "run_study": "study", "paper_study": "study",
+    "load_study": "study", "StudySpec": "study",
+    "run_checks": "verification",
+    "InputError": "errors",
+}
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str):
+    if name not in _EXPORTS:
+        raise AttributeError(f"module 'engine' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

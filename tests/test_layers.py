@@ -31,3 +31,20 @@ def test_the_check_sees_imports_inside_functions(tmp_path):
     sample = tmp_path / "sample.py"
     sample.write_text("def f():\n    import tqdm\n    from pandas import DataFrame\n")
     assert imported_packages(sample) & FRONT_END == {"tqdm", "pandas"}
+
+
+def test_the_engine_exports_what_a_notebook_needs():
+    """Every name in engine.__all__ resolves to the object of its module; importing the package alone
+    loads none of them (so `vbi --version` and error paths stay light)."""
+    import subprocess
+    import sys
+
+    import engine
+
+    for name in engine.__all__:
+        assert getattr(engine, name) is not None, name
+    from engine.scenario import run_scenario
+    assert engine.run_scenario is run_scenario
+    code = "import sys, engine; print('engine.kernel' in sys.modules, 'numba' in sys.modules)"
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert done.stdout.split() == ["False", "False"]
