@@ -716,15 +716,10 @@ def bump_profile(
     RoadProfile
         One profile, label ``"bump <height> m x <length> m"``.
     """
-    h = _number("height", height)
-    base = _positive("length", length, " m")
-    start = _number("position", position)
-    check_shape_on_path("bump", base, start, x_start, x_end, spacing)
-    x, _ = _grid(x_start, x_end, spacing)
-    s = (x - start) / base
-    inside = (s >= 0.0) & (s <= 1.0)
-    heights = np.where(inside, 0.5 * h * (1.0 - np.cos(2.0 * np.pi * s)), 0.0)
-    return RoadProfile(x, heights[np.newaxis, :], np.zeros(1), f"bump {h:g} m x {base:g} m")
+    def bump(s, h):
+        return np.where((s >= 0.0) & (s <= 1.0), 0.5 * h * (1.0 - np.cos(2.0 * np.pi * s)), 0.0)
+
+    return _shape_profile("bump", bump, height, length, x_start, x_end, position, spacing, "x")
 
 
 def ramp_profile(
@@ -756,13 +751,19 @@ def ramp_profile(
     RoadProfile
         One profile, label ``"ramp <height> m over <length> m"``.
     """
+    return _shape_profile("ramp", lambda s, h: h * np.clip(s, 0.0, 1.0), height, length, x_start, x_end, position,
+                          spacing, "over")
+
+
+def _shape_profile(kind, shape, height, length, x_start, x_end, position, spacing, joint) -> RoadProfile:
+    """One profile ``shape(s, height)`` of ``s = (x - position)/length`` on the grid of ``x_start .. x_end``
+    (m), labelled ``"<kind> <height> m <joint> <length> m"``; the inputs checked as their names say."""
     h = _number("height", height)
     base = _positive("length", length, " m")
     start = _number("position", position)
-    check_shape_on_path("ramp", base, start, x_start, x_end, spacing)
+    check_shape_on_path(kind, base, start, x_start, x_end, spacing)
     x, _ = _grid(x_start, x_end, spacing)
-    heights = h * np.clip((x - start) / base, 0.0, 1.0)
-    return RoadProfile(x, heights[np.newaxis, :], np.zeros(1), f"ramp {h:g} m over {base:g} m")
+    return RoadProfile(x, shape((x - start) / base, h)[np.newaxis, :], np.zeros(1), f"{kind} {h:g} m {joint} {base:g} m")
 
 
 # ---------------------------------------------------------------------------
