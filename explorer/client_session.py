@@ -74,7 +74,7 @@ class ClientSession:
         self.output_dir = output_dir
         self.settings = settings or ss.Settings()
         self.lock = threading.RLock()
-        self._request_lock = threading.Lock()    # one settings change at a time (:meth:`request`)
+        self._request_lock = threading.RLock()   # one settings change at a time (:meth:`request`, :meth:`_control`)
         self.panels = Panels(client.gui, self.settings)
         self.view = SceneView(client.scene)
         self.playback = ss.Playback()
@@ -207,12 +207,15 @@ class ClientSession:
             if event.client is None:
                 in_force[0] = handle.value
                 return
-            try:
-                apply(handle.value)
-                in_force[0] = handle.value
-            except InputError as exc:
-                self._reject(str(exc))
-                handle.value = in_force[0]
+            # the value is read inside the lock: callbacks run concurrently, and the last one to get the
+            # lock must apply the control's latest value, not the one it saw when it started
+            with self._request_lock:
+                try:
+                    apply(handle.value)
+                    in_force[0] = handle.value
+                except InputError as exc:
+                    self._reject(str(exc))
+                    handle.value = in_force[0]
 
     def _wire(self) -> None:
         p = self.panels

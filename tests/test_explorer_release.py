@@ -10,6 +10,7 @@ import threading
 import tracemalloc
 import weakref
 
+import pytest
 from waiting import wait_until
 
 from explorer.app import ExplorerApp
@@ -59,3 +60,45 @@ def test_sessions_are_released_on_disconnect_and_memory_stays_level(monkeypatch)
     assert len(refs) == CLIENTS * (ROUNDS + 1)
     # no growth after the caches are filled: every later round ends where the first did
     assert max(levels[1:]) < levels[0] + GROWTH_MIB, levels
+
+
+def test_a_burst_of_2000_slider_updates_ends_showing_its_last_value():
+    """What a slider dragged fast delivers: 2,000 speed updates through the connection's own message
+    dispatch (viser runs the callbacks on its thread pool, concurrently). Ten bursts, each ending on
+    another value: the run shown is always the last value's."""
+    import asyncio
+
+    from viser import _messages
+
+    port = _free_port()
+    app = ExplorerApp(port=port)
+    stop = threading.Event()
+    client = threading.Thread(target=_drain, args=(f"ws://127.0.0.1:{port}", stop, [0]), daemon=True)
+    try:
+        client.start()
+        session = wait_until(lambda: next(iter(app.sessions.values()), None), what="the session")
+        wait_until(lambda: session.run is not None, what="the first run")
+        gui = session.client.gui
+        uuid = session.panels.speed._impl.uuid
+
+        async def burst(values):
+            for value in values:
+                message = _messages.GuiUpdateMessage(uuid, {"value": float(value)})
+                await gui._websock_interface._handle_incoming_message(session.client.client_id, message)
+
+        for trial in range(10):
+            last = 60.0 + 7 * trial
+            values = [5.0 + (k * 37) % 145 for k in range(1999)] + [last]
+            asyncio.run_coroutine_threadsafe(burst(values), gui._event_loop).result(60)
+            # the callbacks run after the dispatch returns: wait for the session to take the last value
+            # (a stale value applied last would never get there) and for its run to be on screen
+            wait_until(lambda: session.settings.speed_kmh == last, what=f"the session to take {last} km/h")
+            wait_until(lambda: session.settled() and session.run_settings == session.settings,
+                       what="the burst's run to be on screen")
+            assert session.settings.speed_kmh == last, trial
+            assert session.run_settings.speed_kmh == last and session.panels.speed.value == last, trial
+            assert session.run.result.speed == pytest.approx(last / 3.6, rel=1e-12)
+    finally:
+        stop.set()
+        client.join(timeout=10)
+        app.stop()

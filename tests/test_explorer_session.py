@@ -195,3 +195,62 @@ def test_a_run_past_the_session_budget_is_refused_with_its_estimate():
     assert sim.generation == 0 and sim._thread is None          # nothing queued, nothing started
     ss.validate(heavy.replace(speed_kmh=60.0))
     ss.validate(ss.Settings(speed_kmh=5.0))                       # the default layout at the slowest speed
+
+
+def test_the_last_callback_to_run_applies_the_controls_latest_value(monkeypatch):
+    """Two callbacks of one slider run concurrently: A reads the old value and is held before its
+    request; meanwhile the slider moves on and B's callback starts. Whatever order they finish in,
+    the session must end on the slider's latest value (each callback reads it under the lock)."""
+    from types import SimpleNamespace
+
+    from explorer.client_session import ClientSession
+
+    class ObservedRLock:
+        def __init__(self):
+            self._lock, self.contended = threading.RLock(), threading.Event()
+
+        def __enter__(self):
+            if not self._lock.acquire(blocking=False):
+                self.contended.set()
+                self._lock.acquire()
+            return self
+
+        def __exit__(self, *exc):
+            self._lock.release()
+
+    class Slider:
+        def __init__(self, value):
+            self.value, self.callbacks = value, []
+
+        def on_update(self, fn):
+            self.callbacks.append(fn)
+            return fn
+
+    monkeypatch.setattr(ss.Simulator, "_work", lambda self: None)       # nothing is simulated
+    session = object.__new__(ClientSession)
+    session.settings, session._request_lock = ss.Settings(), ObservedRLock()
+    session.simulator = ss.Simulator(on_ready=lambda *a: None)
+    session.rejected = []
+    slider = Slider(40.0)
+    real_request = ClientSession.request
+    a_started, b_done = threading.Event(), threading.Event()
+
+    def request(self, **changes):
+        if changes.get("speed_kmh") == 40.0 and not a_started.is_set():     # A, with the old value
+            a_started.set()
+            slider.value = 50.0                                              # the slider moves on ...
+            b = threading.Thread(target=lambda: (slider.callbacks[0](SimpleNamespace(client=object())),
+                                                 b_done.set()))
+            b.start()                                                        # ... and B's callback starts
+            wait_until(lambda: b_done.is_set() or self._request_lock.contended.is_set(),
+                       what="callback B to finish or to wait for A")
+            held.append(b)
+        return real_request(self, **changes)
+
+    held: list = []
+    monkeypatch.setattr(ClientSession, "request", request)
+    session._control(slider, lambda v: session.request(speed_kmh=v))
+    slider.callbacks[0](SimpleNamespace(client=object()))                 # callback A
+    held[0].join()
+    assert session.settings.speed_kmh == 50.0 == slider.value
+    assert session.simulator._pending.speed_kmh == 50.0
