@@ -229,7 +229,7 @@ class ClientSession:
         self._control(p.deck_scale, lambda v: self._set_scale(deck=v))
         self._control(p.road_scale, lambda v: self._set_scale(road=v))
         self._control(p.rate, self.playback.set_rate)
-        self._control(p.time, self.playback.seek)
+        self._control(p.time, self._scrub)
 
         @p.new_profile.on_click
         def _(event) -> None:
@@ -272,6 +272,14 @@ class ClientSession:
                 self._reject(str(exc))
             finally:
                 self.save_button.disabled = self.output_dir is None
+
+    def _scrub(self, t: float) -> None:
+        """The user moved the time slider: show that time and pause, so that the clock does not move
+        the slider away under the user's hand (Play resumes from there)."""
+        self.playback.seek(t)
+        self.playback.playing = False
+        self.panels.play.label = "Play"
+        self.panels.play.icon = viser.Icon.PLAYER_PLAY
 
     def _layout(self, layout: str, spans_text: str) -> None:
         if layout not in ss.LAYOUTS:

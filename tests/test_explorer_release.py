@@ -102,3 +102,34 @@ def test_a_burst_of_2000_slider_updates_ends_showing_its_last_value():
         stop.set()
         client.join(timeout=10)
         app.stop()
+
+
+def test_moving_the_time_slider_pauses_playback_there():
+    """Scrubbing while the crossing plays: the session shows the chosen time and pauses, and the
+    stream keeps that time (it no longer moves the slider away under the user's hand)."""
+    import asyncio
+
+    from viser import _messages
+
+    port = _free_port()
+    app = ExplorerApp(port=port)
+    stop = threading.Event()
+    client = threading.Thread(target=_drain, args=(f"ws://127.0.0.1:{port}", stop, [0]), daemon=True)
+    try:
+        client.start()
+        session = wait_until(lambda: next(iter(app.sessions.values()), None), what="the session")
+        wait_until(lambda: session.run is not None and session.playback.playing, what="the crossing to play")
+        gui = session.client.gui
+        chosen = round(session.playback.duration / 3, 2)
+        message = _messages.GuiUpdateMessage(session.panels.time._impl.uuid, {"value": chosen})
+        dispatch = gui._websock_interface._handle_incoming_message(session.client.client_id, message)
+        asyncio.run_coroutine_threadsafe(dispatch, gui._event_loop).result(10)
+        wait_until(lambda: not session.playback.playing, what="playback to pause")
+        passes = session.stream_passes
+        wait_until(lambda: session.stream_passes > passes + 20, what="the stream to run on")
+        assert session.playback.t == pytest.approx(chosen) and session.panels.time.value == pytest.approx(chosen)
+        assert session.panels.play.label == "Play"
+    finally:
+        stop.set()
+        client.join(timeout=10)
+        app.stop()
