@@ -151,6 +151,7 @@ class ClientSession:
                 return self.simulator.generation      # nothing changed: no new run
             generation = self.simulator.request(new)   # validates first
             self.settings = new
+            self.requested_at = time.perf_counter()    # the panel says "Computing…" from then on
             return generation
 
     def settled(self) -> bool:
@@ -272,6 +273,16 @@ class ClientSession:
                 self._reject(str(exc))
             finally:
                 self.save_button.disabled = self.output_dir is None
+
+    def _show_computing(self, now: float) -> None:
+        """While a requested run is being computed, say so in the panel with the time it has taken; a
+        rejection message is never overwritten, and the swap-in clears the line."""
+        status = self.panels.status
+        if not self.simulator.idle:
+            if not status.content or status.content.startswith("Computing"):
+                status.content = f"Computing… {now - getattr(self, 'requested_at', now):.1f} s"
+        elif status.content.startswith("Computing"):
+            status.content = ""
 
     def _scrub(self, t: float) -> None:
         """The user moved the time slider: show that time and pause, so that the clock does not move
@@ -480,6 +491,7 @@ class ClientSession:
                         self._follow(self.last_pose)
                     if now >= next_slow:
                         next_slow = now + 1.0 / SLOW_RATE
+                        self._show_computing(now)
                         self.panels.update_markers(t)
                         self.panels.time.value = round(t, 2)
                         front = float(self.run.result.front_position[k])

@@ -133,3 +133,39 @@ def test_moving_the_time_slider_pauses_playback_there():
         stop.set()
         client.join(timeout=10)
         app.stop()
+
+
+def test_the_panel_says_computing_while_a_run_is_computed(monkeypatch):
+    """A run held in progress (an event the test controls): the status line says "Computing… x s"
+    until the run is swapped in, then it is cleared."""
+    from explorer import session as ss
+
+    hold, entered = threading.Event(), threading.Event()
+    simulate = ss.simulate
+
+    def held(settings):
+        if settings.speed_kmh == 93.0:
+            entered.set()
+            assert hold.wait(120)
+        return simulate(settings)
+
+    monkeypatch.setattr(ss, "simulate", held)
+    port = _free_port()
+    app = ExplorerApp(port=port)
+    stop = threading.Event()
+    client = threading.Thread(target=_drain, args=(f"ws://127.0.0.1:{port}", stop, [0]), daemon=True)
+    try:
+        client.start()
+        session = wait_until(lambda: next(iter(app.sessions.values()), None), what="the session")
+        wait_until(lambda: session.run is not None and session.settled(), what="the first run")
+        session.request(speed_kmh=93.0)
+        assert entered.wait(120)
+        wait_until(lambda: session.panels.status.content.startswith("Computing… "), what="the computing line")
+        hold.set()
+        wait_until(lambda: session.settled() and session.run_settings.speed_kmh == 93.0, what="the run on screen")
+        wait_until(lambda: session.panels.status.content == "", what="the computing line to go")
+    finally:
+        hold.set()
+        stop.set()
+        client.join(timeout=10)
+        app.stop()
