@@ -425,7 +425,8 @@ class ClientSession:
         if front is not None:   # keep the truck where it was on the road
             self.playback.t = float(np.clip((front - res.front_position[0]) / res.speed, 0.0, res.time[-1]))
         self.panels.time.max = round(float(res.time[-1]), 2)
-        self.panels.readout.content = factors_markdown(run)
+        random_road = settings.road not in ("smooth", "bump")
+        self.panels.readout.content = factors_markdown(run, settings.profile if random_road else None)
         self.panels.status.content = ""
         if old is None:
             self._home_camera(run)

@@ -40,15 +40,17 @@ def moment_series(run: ScenarioRun, section_node: int, idx: np.ndarray) -> tuple
     return res.time[idx], res.moments[0, idx, section_node] / 1e3, res.static_moments[idx, section_node] / 1e3
 
 
-def factors_markdown(run: ScenarioRun) -> str:
-    """Readout of the run: factors, maxima and their locations, minimum contact forces."""
+def factors_markdown(run: ScenarioRun, profile: int | None = None) -> str:
+    """Readout of the run: factors, maxima and their locations, minimum contact forces; ``profile``:
+    the index of the random profile shown (named in the readout)."""
     f = run.factors
     sc = run.scenario
     rows = " | ".join(f"**{name}** {float(v[0]):.3f}" for name, v in f.values.items())
+    road = run.road.label + (f", profile {profile}" if profile is not None else "")
     contact = ", ".join(f"{v / 1e3:.0f}" for v in f.min_contact_force[0])
     lost = bool(np.any(f.min_contact_force[0] <= 0))
     lines = [
-        f"**Run**: {sc.vehicle.name} on {sc.bridge.name} at {sc.speed_kmh:.0f} km/h, road {run.road.label}"
+        f"**Run**: {sc.vehicle.name} on {sc.bridge.name} at {sc.speed_kmh:.0f} km/h, road {road}"
         f" — {run.result.n_steps} steps, {run.elapsed_s * 1e3:.0f} ms",
         f"Factors: {rows}",
         f"Max sagging {float(f.max_total_sagging[0]) / 1e3:.1f} kN·m at x = {float(f.max_total_sagging_x[0]):.2f} m",
