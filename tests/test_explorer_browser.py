@@ -425,7 +425,8 @@ def test_speed_sweep_and_load_the_critical_run(tab):
                                                         rel=1e-9)
     assert session.panels.speed.value == crit.speed_kmh          # the controls show the loaded run
     wait_for(lambda: f"at {crit.speed_kmh:.0f} km/h" in readout(page), what="the critical run's readout")
-    assert f"seed {session.settings.seed}, profile {crit.worst_profile}" in readout(page)   # which profile it is
+    shown = f"seed {session.settings.seed}, profile {crit.worst_profile}"          # which profile it is
+    wait_for(lambda: shown in readout(page), what=f"the readout to name {shown!r}")
 
 
 def test_save_rerun_recording_button(tab, app):
