@@ -100,6 +100,7 @@ class ClientSession:
                                                      hint="write the run on screen to a .rrd file in the output folder")
             self.saved_text = client.gui.add_markdown("")
         self.saved: list = []                  # paths of the recordings this session saved
+        self._status_of: dict = {}              # control uuid → the message line of its folder
         self._guard_value_types()
         self._wire()
         self.request()
@@ -169,10 +170,12 @@ class ClientSession:
             self._thread.join(timeout=2.0)
 
     # -- callbacks --------------------------------------------------------------
-    def _reject(self, message: str) -> None:
+    def _reject(self, message: str, status=None) -> None:
+        """Show a rejection in ``status``, the message line of the folder of the control that caused it
+        (default: the Scenario folder's)."""
         message = shorten(message)
         self.rejected.append(message)
-        self.panels.status.content = f"**Rejected**: {message}"
+        (status or self.panels.status).content = f"**Rejected**: {message}"
 
     def _guard_value_types(self) -> None:
         """Check the type of every value a client sends before viser casts it to the control's type
@@ -189,19 +192,21 @@ class ClientSession:
             if handle is not None and "value" in message.updates:
                 problem = wrong_type(handle._impl.value, message.updates["value"])
                 if problem:
-                    self._reject(f"{handle.label}: {problem}")
+                    self._reject(f"{handle.label}: {problem}", self._status_of.get(message.uuid))
                     return
             await original(client_id, message)
 
         interface.unregister_handler(_messages.GuiUpdateMessage, original)
         interface.register_handler(_messages.GuiUpdateMessage, checked)
 
-    def _control(self, handle, apply) -> None:
+    def _control(self, handle, apply, status=None) -> None:
         """Register ``apply(value)`` for a control; programmatic assignments (no client) are not applied.
 
-        A value ``apply`` rejects is reported in the panel and the control is set back to the value in
-        force (the last one accepted or assigned), so the field, the slider and the run agree."""
+        A value ``apply`` rejects is reported in ``status`` (its folder's message line; default the
+        Scenario folder's) and the control is set back to the value in force (the last one accepted or
+        assigned), so the field, the slider and the run agree."""
         in_force = [handle.value]
+        self._status_of[handle._impl.uuid] = status
 
         @handle.on_update
         def _(event) -> None:
@@ -215,7 +220,7 @@ class ClientSession:
                     apply(handle.value)
                     in_force[0] = handle.value
                 except InputError as exc:
-                    self._reject(str(exc))
+                    self._reject(str(exc), status)
                     handle.value = in_force[0]
 
     def _wire(self) -> None:
@@ -227,10 +232,10 @@ class ClientSession:
         self._control(p.spans, lambda v: self._layout(p.layout.value, v) if p.layout.value == "custom" else None)
         self._control(p.vehicle, lambda v: self.request(vehicle=v))
         self._control(p.seed, lambda v: self.request(seed=v, profile=0))
-        self._control(p.deck_scale, lambda v: self._set_scale(deck=v))
-        self._control(p.road_scale, lambda v: self._set_scale(road=v))
-        self._control(p.rate, self.playback.set_rate)
-        self._control(p.time, self._scrub)
+        self._control(p.deck_scale, lambda v: self._set_scale(deck=v), p.view_status)
+        self._control(p.road_scale, lambda v: self._set_scale(road=v), p.view_status)
+        self._control(p.rate, self.playback.set_rate, p.playback_status)
+        self._control(p.time, self._scrub, p.playback_status)
 
         @p.new_profile.on_click
         def _(event) -> None:
@@ -255,7 +260,7 @@ class ClientSession:
             try:
                 self.start_sweep(p.sweep_from.value, p.sweep_to.value, p.sweep_step.value, p.sweep_profiles.value)
             except InputError as exc:
-                self._reject(str(exc))
+                self._reject(str(exc), p.sweep_status)
 
         @p.sweep_load.on_click
         def _(event) -> None:
@@ -270,7 +275,7 @@ class ClientSession:
                 path = self.save_recording()
                 self.saved_text.content = f"Saved `{path.name}`"
             except InputError as exc:
-                self._reject(str(exc))
+                self._reject(str(exc), self.saved_text)
             finally:
                 self.save_button.disabled = self.output_dir is None
 

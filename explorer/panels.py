@@ -109,12 +109,14 @@ class Panels:
                                              max=ROAD_EXAGGERATION[1], step=1, initial_value=10,
                                              hint="road heights and suspension strokes; tyres are at true scale")
             self.follow = gui.add_checkbox("Follow truck", False)
+            self.view_status = gui.add_markdown("")
         with gui.add_folder("Playback"):
             self.play = gui.add_button("Pause", icon=viser.Icon.PLAYER_PAUSE)
             self.restart = gui.add_button("Restart", icon=viser.Icon.REFRESH)
             self.time = gui.add_slider("Time [s]", min=0.0, max=1.0, step=0.01, initial_value=0.0)
             self.rate = gui.add_slider("Playback rate ×", min=ss.RATE[0], max=ss.RATE[1], step=0.1, initial_value=1.0)
             self.clock = gui.add_markdown("")
+            self.playback_status = gui.add_markdown("")
         with gui.add_folder("Results"):
             self.readout = gui.add_markdown("Simulating …")
         self.plots = gui.add_folder("Histories")
@@ -125,6 +127,7 @@ class Panels:
             self.sweep_profiles = gui.add_number("Profiles", 5, min=1, max=20, step=1)
             self.sweep_run = gui.add_button("Run sweep", icon=viser.Icon.CHART_LINE)
             self.sweep_progress = gui.add_progress_bar(0.0)
+            self.sweep_status = gui.add_markdown("")
             self.sweep_holder = gui.add_folder("Factors vs speed")
             self.sweep_text = gui.add_markdown("")
             self.sweep_load = gui.add_button("Load critical-speed run", disabled=True)

@@ -277,7 +277,7 @@ def test_invalid_values_reaching_the_server_are_rejected(tab, app):
                                      gui._event_loop).result(10)
     wait_for(lambda: session.rejected, what="the rejection")
     assert session.rejected[-1].startswith("speed: must be in [5, 150] km/h")
-    page.get_by_text("Rejected").wait_for()
+    page.get_by_text("Rejected").first.wait_for()
     # a malformed custom layout typed into the page is rejected too
     # viser's text-input label has no for=: find the field by its initial value, then keep its id
     field_id = page.locator("input.mantine-TextInput-input[value='15, 20']").get_attribute("id")
@@ -325,7 +325,7 @@ def test_values_of_the_wrong_type_are_rejected_in_the_panel_without_a_server_err
     choose(page, "Span layout", "custom")
     wait_for(lambda: len(session.rejected) > before, what="the rejection of the huge spans text")
     assert session.rejected[-1].startswith("spans: ") and len(session.rejected[-1]) <= 160
-    page.get_by_text("Rejected").wait_for()
+    page.get_by_text("Rejected").first.wait_for()
     wait_for(session.settled, what="the session to settle")
     assert session.simulator.generation == generation and len(session.shown) == runs
     assert p.layout.value != "custom"                  # the rejected layout was set back to the one in force

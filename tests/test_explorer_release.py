@@ -169,3 +169,38 @@ def test_the_panel_says_computing_while_a_run_is_computed(monkeypatch):
         stop.set()
         client.join(timeout=10)
         app.stop()
+
+
+def test_a_rejection_is_shown_in_the_folder_of_the_control_that_caused_it():
+    """A bad exaggeration is reported under the View controls, a bad playback rate under Playback;
+    the Scenario folder's line stays as it was."""
+    import asyncio
+
+    from viser import _messages
+
+    port = _free_port()
+    app = ExplorerApp(port=port)
+    stop = threading.Event()
+    client = threading.Thread(target=_drain, args=(f"ws://127.0.0.1:{port}", stop, [0]), daemon=True)
+    try:
+        client.start()
+        session = wait_until(lambda: next(iter(app.sessions.values()), None), what="the session")
+        wait_until(lambda: session.run is not None and session.settled(), what="the first run")
+        gui, p = session.client.gui, session.panels
+
+        def send(handle, value):
+            message = _messages.GuiUpdateMessage(handle._impl.uuid, {"value": value})
+            dispatch = gui._websock_interface._handle_incoming_message(session.client.client_id, message)
+            asyncio.run_coroutine_threadsafe(dispatch, gui._event_loop).result(10)
+
+        send(p.deck_scale, 5000)                       # out of range
+        wait_until(lambda: p.view_status.content.startswith("**Rejected**: deflection exaggeration"),
+                   what="the View folder's message")
+        send(p.rate, "fast")                           # wrong type
+        wait_until(lambda: p.playback_status.content.startswith("**Rejected**: Playback rate ×: expected a number"),
+                   what="the Playback folder's message")
+        assert p.status.content == "" and p.deck_scale.value == 1000 and p.rate.value == 1.0
+    finally:
+        stop.set()
+        client.join(timeout=10)
+        app.stop()

@@ -220,7 +220,7 @@ def test_the_last_callback_to_run_applies_the_controls_latest_value(monkeypatch)
 
     class Slider:
         def __init__(self, value):
-            self.value, self.callbacks = value, []
+            self.value, self.callbacks, self._impl = value, [], SimpleNamespace(uuid="slider")
 
         def on_update(self, fn):
             self.callbacks.append(fn)
@@ -230,7 +230,7 @@ def test_the_last_callback_to_run_applies_the_controls_latest_value(monkeypatch)
     session = object.__new__(ClientSession)
     session.settings, session._request_lock = ss.Settings(), ObservedRLock()
     session.simulator = ss.Simulator(on_ready=lambda *a: None)
-    session.rejected = []
+    session.rejected, session._status_of = [], {}
     slider = Slider(40.0)
     real_request = ClientSession.request
     a_started, b_done = threading.Event(), threading.Event()
