@@ -105,7 +105,7 @@ def add_parsers(sub) -> None:
 
 def check_budget(units, args: argparse.Namespace, workers, what: str) -> tuple[float, str]:
     """Refuse work units past the memory budget (each worker holds one unit at a time), before anything
-    runs; returns the estimated seconds and what they are for (:func:`explorer.cli.announce_long`)."""
+    runs; returns the estimated seconds and what they are for (:func:`explorer.cli_options.announce_long`)."""
     from engine import limits
     from engine.study_exec import available_cores, check_workers
 
@@ -117,7 +117,7 @@ def check_budget(units, args: argparse.Namespace, workers, what: str) -> tuple[f
     largest = max(units, key=lambda u: u.cost)
     unit = limits.run_estimate(largest.bridge, largest.vehicle, largest.speed_kmh / 3.6, largest.approach,
                                largest.dt, largest.n_profiles, histories=False)
-    limits.check_memory(limits.Estimate(f"{parallel} work unit(s) at once, the largest {unit.what[5:]}",
+    limits.check_memory(limits.Estimate(f"{parallel} work unit(s) at once, the largest {unit.what.removeprefix('this ')}",
                                         unit.bytes * parallel, unit.seconds), budget)
     # a unit steps the deck only while an axle is on it (the approach is its exact linear map)
     seconds = sum(u.n_profiles * limits.crossing_steps(u.bridge.length, u.vehicle.length, u.speed_kmh / 3.6, 0.0, u.dt)
@@ -160,8 +160,6 @@ def _scheduler_timeout(args: argparse.Namespace) -> float:
     timeout = _number("scheduler-timeout", args.scheduler_timeout or DEFAULT_SCHEDULER_TIMEOUT)
     if not 0 < timeout <= MAX_SCHEDULER_TIMEOUT:
         raise InputError(f"scheduler-timeout: must be in (0, {MAX_SCHEDULER_TIMEOUT:g}] s, got {args.scheduler_timeout!r}")
-    if timeout <= 0:
-        raise InputError(f"scheduler-timeout: must be > 0 s, got {args.scheduler_timeout!r}")
     return timeout
 
 
