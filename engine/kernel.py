@@ -49,6 +49,11 @@ streams scenes from other threads meanwhile).
 Arrays hold the profile index last and contiguous and every inner loop runs over profiles, so
 a batch of profiles is computed in SIMD lanes. Tuples of arrays are unpacked once per call and
 there are no slice assignments: in numba both cost far more than the arithmetic of a step.
+:func:`advance` is compiled without numba's reference counting (``_nrt=False``, a numba
+target option): every array the kernel uses is allocated by the caller (:func:`step_buffers`,
+:func:`geometry_buffers`) and outlives the call, so counting references — two atomic
+operations for every array passed to every function, several hundred per step — would only
+cost time (measured: half of a one-profile step).
 Sums may be fused into multiply-adds (:data:`FAST_MATH`), never reordered: a profile gets the
 same arithmetic whatever the batch, so results do not depend on how profiles are batched.
 """
@@ -96,9 +101,12 @@ Without histories only ``eta``, ``forces``, the influence lines and ``unsettled`
 Geometry = namedtuple("Geometry", "element shape psi psi0 G R A A_inv B1 B1_inv correction load_shape vehicle_static")
 """What a step shares between all profiles (:func:`step_geometry`)."""
 
-Work = namedtuple("Work", "xs zb proj_x proj_z b F xf zv F1 delta r1 q1 w_deck lifted column loads")
+Work = namedtuple("Work", "xs zb proj_x proj_z b F xf zv F1 delta r1 q1 w_deck lifted column loads "
+                          "contact_column system ever_off")
 """Scratch and end-of-step results of :func:`coupled_step`, profile index last; ``lifted`` (n_p,) 1.0 for a
-profile with a tyre out of contact; ``column`` (n_axles,) for the small systems solved one by one."""
+profile with a tyre out of contact; ``column``, ``contact_column``, ``ever_off`` (n_axles,) and ``system``
+(n_axles, n_axles) for the small systems solved one profile at a time. The kernel allocates nothing:
+every buffer comes from here or :data:`Geometry`."""
 
 
 @njit(cache=True, fastmath=FAST_MATH)
@@ -204,15 +212,15 @@ def _invert(A, out, M):
 
 
 @njit(cache=True)
-def _solve_in_contact(A, b, on, out):
-    """``A_SS F_S = b_S`` over the tyres in contact (``on`` 1.0) and ``F = 0`` for the others, into ``out``.
+def _solve_in_contact(A, b, on, out, M):
+    """``A_SS F_S = b_S`` over the tyres in contact (``on`` 1.0) and ``F = 0`` for the others, into ``out``
+    (which may be ``b``); ``M`` is scratch of A's shape.
 
     Gaussian elimination without pivoting: ``A`` is the identity plus a positive diagonal times a
     symmetric positive semi-definite matrix, so its leading principal minors are positive.
     """
     k = b.shape[0]
-    M = np.empty((k, k))
-    r = np.empty(k)
+    r = out                             # the right-hand side is eliminated in place
     for i in range(k):
         r[i] = b[i] * on[i]
         for j in range(k):
@@ -326,7 +334,7 @@ def coupled_step(p0, p1, t, coupled, scheme, deck, axles, path, heights, slopes,
     length, le, inv_D, modal_damping, dof_modes, residual_flexibility, _, _, has_residual = deck
     X, road_index, road_weight, speed, first_coupled = path
     element, shape, psi, psi0, G, R, A, A_inv, B1, B1_inv, correction, load_shape, vehicle_static = g
-    xs, zb, proj_x, proj_z, b, F, xf, zv, F1, delta, r1, q1, w_deck, lifted, column, loads = w
+    xs, zb, proj_x, proj_z, b, F, xf, zv, F1, delta, r1, q1, w_deck, lifted, column, loads, contact_column, system, _ = w
     bridge, vehicle, on, q0 = state
     n_axles = P.shape[0]
     n_modes = psi.shape[1]
@@ -401,7 +409,9 @@ def coupled_step(p0, p1, t, coupled, scheme, deck, axles, path, heights, slopes,
                         for j in range(n_axles):
                             if on[j, p] == 0.0:
                                 column[i] += A[i, j] * P[j]
-                    _solve_in_contact(A, column.copy(), on[:, p].copy(), column)
+                    for i in range(n_axles):
+                        contact_column[i] = on[i, p]
+                    _solve_in_contact(A, column, contact_column, column, system)
                     for i in range(n_axles):
                         F[i, p] = column[i] if on[i, p] != 0.0 else -P[i]
         for i in range(n_axles):
@@ -463,7 +473,10 @@ def coupled_step(p0, p1, t, coupled, scheme, deck, axles, path, heights, slopes,
         if any_lifted:
             for p in range(p0, p1):
                 if lifted[p] != 0.0:
-                    _solve_in_contact(B1, free[:, p].copy(), on[:, p].copy(), column)
+                    for i in range(n_axles):
+                        column[i] = free[i, p]
+                        contact_column[i] = on[i, p]
+                    _solve_in_contact(B1, column, contact_column, column, system)
                     for i in range(n_axles):
                         F1[i, p] = column[i]
         for i in range(n_axles):                             # w −= R (on F'): the tyres in contact
@@ -504,7 +517,9 @@ def _settle_contact(p, t, coupled, scheme, deck, axles, path, heights, slopes, s
     on = state.contact
     F1, delta = w.F1, w.delta
     n_axles = on.shape[0]
-    ever_off = np.zeros(n_axles)
+    ever_off = w.ever_off
+    for i in range(n_axles):
+        ever_off[i] = 0.0
     for _ in range(MAX_CONTACT_ITERATIONS):
         changed = False
         for i in range(n_axles):
@@ -526,7 +541,7 @@ def _settle_contact(p, t, coupled, scheme, deck, axles, path, heights, slopes, s
     return False
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, _nrt=False)
 def advance(t0, t1, scheme, deck, axles, path, heights, slopes, state, spare_bridge, spare_vehicle, out,
             unilateral, histories, deflections, g, w):
     """March steps ``t0 .. t1-1`` for every profile; the end state of step ``t`` goes to entry ``t - t0`` of ``out``.
@@ -629,4 +644,4 @@ def step_buffers(n_axles: int, n_modes: int, n_v: int, n_p: int) -> Work:
     axle = lambda: np.zeros((n_axles, n_p))  # noqa: E731
     return Work(np.zeros((n_modes, n_p)), np.zeros((n_modes, n_p)), axle(), axle(), axle(), axle(),
                 np.zeros((n_v, n_p)), np.zeros((n_v, n_p)), axle(), axle(), axle(), axle(), axle(), np.zeros(n_p),
-                np.zeros(n_axles), axle())
+                np.zeros(n_axles), axle(), np.zeros(n_axles), np.zeros((n_axles, n_axles)), np.zeros(n_axles))
