@@ -90,13 +90,17 @@ State = namedtuple("State", "bridge vehicle contact q")
 (3, n_v, n_p); ``contact`` (n_axles, n_p), 1.0 in contact; ``q`` (n_axles, n_p) road forces (N)."""
 
 Outputs = namedtuple("Outputs", "eta eta_rate forces theta_forces start_loads vehicle vehicle_rate contact "
-                                "compression road deck moment_lines deflection_lines unsettled")
+                                "compression road deck elements shapes unsettled")
 """One entry per step end of a block of B steps, profile index last: ``eta``, ``eta_rate`` (n_modes, B, n_p);
 ``forces`` (N), the θ-point tyre forces ``theta_forces`` (N) and the loads kept at the step's start
 position ``start_loads`` (N, ``P + q⁰`` in contact), ``contact``, ``compression`` (m), ``road`` (m),
-``deck`` (deck displacement under the tyre, m) (B, n_axles, n_p); ``vehicle``, ``vehicle_rate`` (B, n_v, n_p); residual influence lines of the moments
-(N·m/N) and deflections (m/N) at the step's end (B, n_axles, n_nodes); ``unsettled`` (n_p,) a count.
-Without histories only ``eta``, ``forces``, the influence lines and ``unsettled`` are written."""
+``deck`` (deck displacement under the tyre, m) (B, n_axles, n_p); ``vehicle``, ``vehicle_rate``
+(B, n_v, n_p); the element under each axle ``elements`` (B, n_axles; -1 off the deck) and its
+Hermite values ``shapes`` (B, n_axles, 4), from which the residual influence lines follow
+(:func:`residual_lines`); ``unsettled`` (n_p,) a count. Rows of steps before the first coupled
+one hold only the vehicle's outputs; without histories ``eta_rate``, ``vehicle``, ``vehicle_rate``,
+``contact``, ``compression``, ``road`` and ``deck`` are not written (they have no rows)."""
+
 
 Geometry = namedtuple("Geometry", "element shape psi psi0 G R A A_inv B1 B1_inv correction load_shape vehicle_static")
 """What a step shares between all profiles (:func:`step_geometry`)."""
@@ -543,23 +547,21 @@ def _settle_contact(p, t, coupled, scheme, deck, axles, path, heights, slopes, s
 
 @njit(cache=True, nogil=True, _nrt=False)
 def advance(t0, t1, scheme, deck, axles, path, heights, slopes, state, spare_bridge, spare_vehicle, out,
-            unilateral, histories, deflections, g, w):
+            unilateral, histories, g, w):
     """March steps ``t0 .. t1-1`` for every profile; the end state of step ``t`` goes to entry ``t - t0`` of ``out``.
 
     ``state`` holds the state at ``t0`` (``g.psi`` the shapes under the axles there) and is left at
     ``t1``; ``spare_bridge``/``spare_vehicle`` have the shapes of ``state.bridge``/``state.vehicle``
     and are zero while the bridge is at rest. ``unilateral``: tyres may lift off; ``histories``:
-    write every output, else only what the moment envelope needs; ``deflections``: also the
-    residual influence lines of the deflections.
+    write every output, else only what the moment envelope needs.
     """
     bridge, vehicle, contact, q = state
     eta, eta_rate, forces, theta_forces, start_loads, out_vehicle, out_rate, out_contact, compression, road, \
-        deck_out, moment_lines, deflection_lines, unsettled = out
+        deck_out, elements, shapes, unsettled = out
     element, shape, psi, psi0 = g.element, g.shape, g.psi, g.psi0
     F1, delta, r1, q1, w_deck, F = w.F1, w.delta, w.r1, w.q1, w.w_deck, w.F
     X, first_coupled = path.X, path.first_coupled
-    residual_moments, residual_deflections, has_residual = deck.residual_moments, deck.residual_deflections, \
-        deck.has_residual
+    P = axles.P
     n_axles, n_p = contact.shape
     n_p = uint64(n_p)
     n_modes = bridge.shape[1]
@@ -585,27 +587,32 @@ def advance(t0, t1, scheme, deck, axles, path, heights, slopes, state, spare_bri
                     unsettled[p] += 1
         current_bridge, next_bridge = next_bridge, current_bridge
         current_vehicle, next_vehicle = next_vehicle, current_vehicle
-        # outputs at the step's end
+        # outputs at the step's end (before the deck only the vehicle's: the bridge is at rest)
         row = t - t0
-        for mode in range(n_modes):
-            for p in range(n_p):
-                eta[mode, row, p] = current_bridge[0, mode, p]
         for i in range(n_axles):
-            static = axles.P[i]
             for p in range(n_p):
                 forces[row, i, p] = F1[i, p] if contact[i, p] != 0.0 else 0.0
-                theta_forces[row, i, p] = F[i, p]
-                start_loads[row, i, p] = contact[i, p] * (static + q[i, p])
-                if dynamic:
-                    q[i, p] = q1[i, p]
-        if has_residual:
-            residual_lines(residual_moments, element, shape, moment_lines[row])
-            if deflections:
-                residual_lines(residual_deflections, element, shape, deflection_lines[row])
-        if histories:
+        if coupled:
             for mode in range(n_modes):
                 for p in range(n_p):
-                    eta_rate[mode, row, p] = current_bridge[1, mode, p]
+                    eta[mode, row, p] = current_bridge[0, mode, p]
+            for i in range(n_axles):
+                static = P[i]
+                for p in range(n_p):
+                    theta_forces[row, i, p] = F[i, p]
+                    start_loads[row, i, p] = contact[i, p] * (static + q[i, p])
+                elements[row, i] = element[i]
+                for d in range(4):
+                    shapes[row, i, d] = shape[i, d]
+        if dynamic:
+            for i in range(n_axles):
+                for p in range(n_p):
+                    q[i, p] = q1[i, p]
+        if histories:
+            if coupled:
+                for mode in range(n_modes):
+                    for p in range(n_p):
+                        eta_rate[mode, row, p] = current_bridge[1, mode, p]
             for d in range(n_v):
                 for p in range(n_p):
                     out_vehicle[row, d, p] = current_vehicle[0, d, p]

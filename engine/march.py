@@ -119,14 +119,14 @@ def _kernel_inputs(c: Crossing):
     return scheme, deck, axles, path
 
 
-def _outputs(n: int, n_p: int, n_modes: int, n_axles: int, n_v: int, n_nodes: int, histories: bool):
+def _outputs(n: int, n_p: int, n_modes: int, n_axles: int, n_v: int, histories: bool):
     full = n if histories else 0
     return kernel.Outputs(
         np.zeros((n_modes, n, n_p)), np.zeros((n_modes, full, n_p)), np.zeros((n, n_axles, n_p)),
         np.zeros((n, n_axles, n_p)), np.zeros((n, n_axles, n_p)),
         np.zeros((full, n_v, n_p)), np.zeros((full, n_v, n_p)), np.zeros((full, n_axles, n_p)),
         np.zeros((full, n_axles, n_p)), np.zeros((full, n_axles, n_p)), np.zeros((full, n_axles, n_p)),
-        np.zeros((n, n_axles, n_nodes)), np.zeros((n, n_axles, n_nodes)), np.zeros(n_p))
+        np.full((n, n_axles), -1, dtype=np.int64), np.zeros((n, n_axles, 4)), np.zeros(n_p))
 
 
 def march(c: Crossing, reducer, contact: str = "bilateral", entry: np.ndarray | None = None,
@@ -136,8 +136,8 @@ def march(c: Crossing, reducer, contact: str = "bilateral", entry: np.ndarray | 
     Parameters
     ----------
     c : the crossing (:func:`make_crossing`).
-    reducer : an object with ``start(c, state, t0)``, ``add(row, n, out)``, ``histories`` (whether it
-        needs every output) and optionally ``deflections`` (whether it needs the deflections); ``add`` gets the end states of steps ``row - 1 .. row + n - 2``, i.e. the
+    reducer : an object with ``start(c, state, t0)``, ``add(row, n, out)`` and ``histories`` (whether it
+        needs every output); ``add`` gets the end states of steps ``row - 1 .. row + n - 2``, i.e. the
         states at time indices ``row .. row + n - 1`` (:data:`engine.kernel.Outputs`).
     contact : ``"bilateral"`` or ``"unilateral"`` tyres.
     entry : optional (3·n_v, n_p) vehicle state (m, m/s, m/s²) at the first coupled step; then the
@@ -157,7 +157,7 @@ def march(c: Crossing, reducer, contact: str = "bilateral", entry: np.ndarray | 
     if heights is None:
         heights = profile_columns(c.road)
     scheme, deck, axles, path = _kernel_inputs(c)
-    n_modes, n_axles, n_v, n_nodes = c.basis.n_modes, len(c.tables.P), c.tables.n_v, c.basis.model.n_nodes
+    n_modes, n_axles, n_v = c.basis.n_modes, len(c.tables.P), c.tables.n_v
     state = kernel.State(np.zeros((3, n_modes, n_p)), np.zeros((3, n_v, n_p)), np.ones((n_axles, n_p)),
                          np.zeros((n_axles, n_p)))
     g = kernel.geometry_buffers(n_axles, n_modes)
@@ -173,15 +173,14 @@ def march(c: Crossing, reducer, contact: str = "bilateral", entry: np.ndarray | 
         state.contact[:] = ((forces >= 0.0) & (squeeze >= 0.0)).astype(float)
     reducer.start(c, state, t0)
     histories = bool(reducer.histories)
-    deflections = histories or bool(getattr(reducer, "deflections", False))
     block = int(np.clip(BLOCK_VALUES // max(1, n_p), 8, 1024))
-    out = _outputs(block, n_p, n_modes, n_axles, n_v, n_nodes, histories)
+    out = _outputs(block, n_p, n_modes, n_axles, n_v, histories)
     w = kernel.step_buffers(n_axles, n_modes, n_v, n_p)
     spare_bridge, spare_vehicle = np.zeros_like(state.bridge), np.zeros_like(state.vehicle)
     for start in range(t0, c.n_t - 1, block):
         stop = min(c.n_t - 1, start + block)
         kernel.advance(start, stop, scheme, deck, axles, path, heights[0], heights[1], state, spare_bridge,
-                       spare_vehicle, out, unilateral, histories, deflections, g, w)
+                       spare_vehicle, out, unilateral, histories, g, w)
         reducer.add(start + 1, stop - start, out)
     return out.unsettled.copy()
 
@@ -228,16 +227,18 @@ class Residual:
 
     The residual modes are stepped by the scheme itself, as modes without inertia whose damping is
     the Rayleigh stiffness term (time constant ``τ = β``, which does not vanish for high modes: a
-    purely static residual would lag the full solution by β). They share τ, so one step per node
+    purely static one would lag the full solution by β). They share τ, so one step per node
     does for all of them: at the θ-point their static response is
     ``S_θ = −Σ_i [lines_i F_θ,i + w0 (lines_i⁰ − lines_i) L_i]`` with ``F_θ`` the step's θ-point tyre
     forces, ``L`` the loads the scheme keeps at the step's start position and ``lines``/``lines⁰``
-    the residual influence lines at the step's end/start (:func:`engine.kernel.residual_lines`).
+    the residual influence lines at the step's end/start, ``lines_i = Σ_d N_d(ξ_i) table[dof_d]``
+    (:func:`engine.kernel.residual_lines`; ``table`` (2·n_nodes, n_nodes) per unit nodal force).
     State (value, rate, acceleration) per node and profile, zero at rest.
     """
 
     def __init__(self, c: Crossing, table: np.ndarray, state, t0: int) -> None:
         n_p, n_nodes = state.contact.shape[1], table.shape[1]
+        self.table = table
         self.coef = _residual_scheme(c)
         self.state = np.zeros((3, n_nodes, n_p))
         n_axles = c.X.shape[1]
@@ -246,32 +247,34 @@ class Residual:
         kernel.shapes_under_axles(c.X[first], _kernel_inputs(c)[1], element, shape, np.zeros((n_axles, c.basis.n_modes)))
         self.lines = np.zeros((n_axles, n_nodes))                 # at the start of the next step
         kernel.residual_lines(table, element, shape, self.lines)
+        self.load = np.zeros(max(n_nodes, n_p))                   # scratch of the residual step
 
-    def add(self, lines: np.ndarray, theta_forces: np.ndarray, start_loads: np.ndarray, total: np.ndarray,
-            high: np.ndarray | None = None, low: np.ndarray | None = None) -> None:
-        """Step through a block: ``lines`` (n, n_axles, n_nodes) at the steps' ends, ``theta_forces`` and
-        ``start_loads`` (n, n_axles, n_p). Without ``high``/``low`` the residual is added to ``total``
-        (n_nodes, n, n_p); with them, ``total`` + residual only updates their max/min (n_nodes, n_p)."""
+    def add(self, out, k: int, n: int, total: np.ndarray, high: np.ndarray | None = None,
+            low: np.ndarray | None = None) -> None:
+        """Step through rows ``k .. n-1`` of a block ``out`` (:data:`engine.kernel.Outputs`). Without
+        ``high``/``low`` the residual is added to ``total`` (n_nodes, n - k, n_p); with them, ``total`` +
+        residual only updates their max/min (n_nodes, n_p)."""
         reduce = high is not None
         if not reduce:
             high = low = np.zeros((0, 0))
-        _residual_step(lines, theta_forces, start_loads, self.coef, self.state, self.lines, total, reduce, high, low)
+        _residual_step(out.elements[k:n], out.shapes[k:n], self.table, out.theta_forces[k:n], out.start_loads[k:n],
+                       self.coef, self.state, self.lines, total, reduce, high, low, self.load)
 
 
 @njit(cache=True, nogil=True, fastmath={"contract"})
-def _residual_step(lines, theta_forces, start_loads, coef, state, lines0, total, reduce, high, low):
+def _residual_step(elements, shapes, table, theta_forces, start_loads, coef, state, lines0, total, reduce, high,
+                   low, load):
     """``total[:, t, :] +=`` the residual response after step t (see :class:`Residual`), or with ``reduce``
     ``high``/``low`` ← max/min of that sum; ``lines0`` holds the lines at the first step's start and is
-    left at the last step's end."""
+    left at the last step's end; ``load`` is scratch of at least max(n_nodes, n_p)."""
     w0, k1, tau = coef[0], coef[2], coef[3]
     c0, c1, c2 = coef[4], coef[5], coef[6]
     l0, l1, l2 = coef[7], coef[8], coef[9]
     a00, a01, a02, a10, a11, a12, a20, a21, a22 = coef[10], coef[11], coef[12], coef[13], coef[14], coef[15], \
         coef[16], coef[17], coef[18]
     n, n_axles, n_p = theta_forces.shape
-    n_nodes = lines.shape[2]
+    n_nodes = table.shape[1]
     small = n_p < kernel.SMALL_BATCH          # one or a few profiles: the node loop innermost
-    load = np.empty(n_nodes if small else n_p)
     n_p = uint64(n_p)
     for t in range(n):
         if small:
@@ -280,8 +283,15 @@ def _residual_step(lines, theta_forces, start_loads, coef, state, lines0, total,
                     load[node] = 0.0
                 for i in range(n_axles):
                     f, L = theta_forces[t, i, p], start_loads[t, i, p]
+                    if elements[t, i] < 0:
+                        for node in range(n_nodes):
+                            load[node] -= w0 * lines0[i, node] * L
+                        continue
+                    row = uint64(2 * elements[t, i])
+                    r0, r1, r2, r3 = table[row], table[row + uint64(1)], table[row + uint64(2)], table[row + uint64(3)]
+                    s0, s1, s2, s3 = shapes[t, i, 0], shapes[t, i, 1], shapes[t, i, 2], shapes[t, i, 3]
                     for node in range(n_nodes):
-                        end = lines[t, i, node]
+                        end = s0 * r0[node] + s1 * r1[node] + s2 * r2[node] + s3 * r3[node]
                         load[node] -= end * f + w0 * (lines0[i, node] - end) * L
                 for node in range(n_nodes):
                     u, v, a = state[0, node, p], state[1, node, p], state[2, node, p]
@@ -296,34 +306,35 @@ def _residual_step(lines, theta_forces, start_loads, coef, state, lines0, total,
                         low[node, p] = min(low[node, p], value)
                     else:
                         total[node, t, p] += u1
-            for i in range(n_axles):
-                for node in range(n_nodes):
-                    lines0[i, node] = lines[t, i, node]
-            continue
-        for node in range(n_nodes):
-            for p in range(n_p):
-                load[p] = 0.0
-            for i in range(n_axles):
-                end, shift = lines[t, i, node], w0 * (lines0[i, node] - lines[t, i, node])
-                if end != 0.0 or shift != 0.0:
-                    for p in range(n_p):
-                        load[p] -= end * theta_forces[t, i, p] + shift * start_loads[t, i, p]
-            for p in range(n_p):
-                u, v, a = state[0, node, p], state[1, node, p], state[2, node, p]
-                x = k1 * (load[p] + tau * (c0 * u + c1 * v + c2 * a))
-                u1 = l0 * x + a00 * u + a01 * v + a02 * a
-                state[1, node, p] = l1 * x + a10 * u + a11 * v + a12 * a
-                state[2, node, p] = l2 * x + a20 * u + a21 * v + a22 * a
-                state[0, node, p] = u1
-                if reduce:
-                    value = total[node, t, p] + u1
-                    high[node, p] = max(high[node, p], value)
-                    low[node, p] = min(low[node, p], value)
-                else:
-                    total[node, t, p] += u1
-        for i in range(n_axles):
+        else:
             for node in range(n_nodes):
-                lines0[i, node] = lines[t, i, node]
+                for p in range(n_p):
+                    load[p] = 0.0
+                for i in range(n_axles):
+                    end = 0.0
+                    if elements[t, i] >= 0:
+                        row = uint64(2 * elements[t, i])
+                        end = (shapes[t, i, 0] * table[row, node] + shapes[t, i, 1] * table[row + uint64(1), node]
+                               + shapes[t, i, 2] * table[row + uint64(2), node]
+                               + shapes[t, i, 3] * table[row + uint64(3), node])
+                    shift = w0 * (lines0[i, node] - end)
+                    if end != 0.0 or shift != 0.0:
+                        for p in range(n_p):
+                            load[p] -= end * theta_forces[t, i, p] + shift * start_loads[t, i, p]
+                for p in range(n_p):
+                    u, v, a = state[0, node, p], state[1, node, p], state[2, node, p]
+                    x = k1 * (load[p] + tau * (c0 * u + c1 * v + c2 * a))
+                    u1 = l0 * x + a00 * u + a01 * v + a02 * a
+                    state[1, node, p] = l1 * x + a10 * u + a11 * v + a12 * a
+                    state[2, node, p] = l2 * x + a20 * u + a21 * v + a22 * a
+                    state[0, node, p] = u1
+                    if reduce:
+                        value = total[node, t, p] + u1
+                        high[node, p] = max(high[node, p], value)
+                        low[node, p] = min(low[node, p], value)
+                    else:
+                        total[node, t, p] += u1
+        kernel.residual_lines(table, elements[t], shapes[t], lines0)
 
 
 class Histories:
@@ -370,9 +381,8 @@ class Histories:
             moments = (b.moment_modes @ flat).reshape(b.model.n_nodes, n - k, -1)   # (n_nodes, n - k, n_p)
             deflection = (b.deflection_modes @ flat).reshape(b.model.n_nodes, n - k, -1)
             if not b.complete:
-                theta, start = out.theta_forces[k:n], out.start_loads[k:n]
-                self.residual[0].add(out.moment_lines[k:n], theta, start, moments)
-                self.residual[1].add(out.deflection_lines[k:n], theta, start, deflection)
+                self.residual[0].add(out, k, n, moments)
+                self.residual[1].add(out, k, n, deflection)
             self.moments[:, row + k:row + n] = moments.transpose(2, 1, 0)
             self.deflection[:, row + k:row + n] = deflection.transpose(2, 1, 0)
         self.contact_forces[:, rows] = forces.transpose(2, 0, 1)
@@ -414,17 +424,15 @@ class MomentEnvelope:
         if k == n:
             return
         flat = out.eta[:, k:n].reshape(b.n_modes, -1)
-        theta, start = out.theta_forces[k:n], out.start_loads[k:n]
-        quantities = [(b.moment_modes, out.moment_lines, self._high, self._low, 0)]
+        quantities = [(b.moment_modes, self._high, self._low, 0)]
         if self.deflections:
-            quantities.append((b.deflection_modes, out.deflection_lines, np.zeros_like(self._deflection_low),
-                               self._deflection_low, 1))
-        for modes, lines, high, low, which in quantities:
+            quantities.append((b.deflection_modes, np.zeros_like(self._deflection_low), self._deflection_low, 1))
+        for modes, high, low, which in quantities:
             values = (modes @ flat).reshape(b.model.n_nodes, n - k, -1)
             if b.complete:
                 _extremes(values, high, low)
             else:
-                self.residual[which].add(lines[k:n], theta, start, values, high, low)
+                self.residual[which].add(out, k, n, values, high, low)
 
     @property
     def moment_max(self) -> np.ndarray:
