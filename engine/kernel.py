@@ -264,11 +264,9 @@ def step_geometry(x_next, scheme, deck, axles, g):
         for mode in range(n_modes):
             correction[mode, i] = -w0 * (psi0[i, mode] - psi[i, mode]) * inv_D[mode]
             load_shape[mode, i] = -inv_D[mode] * psi[i, mode]
+    _weighted_gram(psi, inv_D, G)
+    for i in range(n_axles):
         for j in range(n_axles):
-            s = 0.0
-            for mode in range(n_modes):
-                s += psi[i, mode] * psi[j, mode] * inv_D[mode]
-            G[i, j] = s
             r = 0.0
             if has_residual and element[i] >= 0 and element[j] >= 0:
                 ri, rj = uint64(2 * element[i]), uint64(2 * element[j])
@@ -288,6 +286,32 @@ def step_geometry(x_next, scheme, deck, axles, g):
         _invert(B1, B1_inv, G)
 
 
+@njit(cache=True, fastmath=FAST_MATH, inline="always")
+def _weighted_gram(psi, weight, G):
+    """``G[i, j] = Σ_m ψ_im ψ_jm w_m``: the upper triangle, mirrored, four entries of a row side by side
+    (independent sums, each in the order m = 0, 1, …)."""
+    n, n_modes = psi.shape
+    for i in range(n):
+        j = i
+        while j + 4 <= n:
+            s0 = s1 = s2 = s3 = 0.0
+            for m in range(n_modes):
+                a = psi[i, m]
+                s0 += a * psi[j, m] * weight[m]
+                s1 += a * psi[j + 1, m] * weight[m]
+                s2 += a * psi[j + 2, m] * weight[m]
+                s3 += a * psi[j + 3, m] * weight[m]
+            G[i, j], G[i, j + 1], G[i, j + 2], G[i, j + 3] = s0, s1, s2, s3
+            j += 4
+        for j in range(j, n):
+            s = 0.0
+            for m in range(n_modes):
+                s += psi[i, m] * psi[j, m] * weight[m]
+            G[i, j] = s
+        for j in range(i + 1, n):
+            G[j, i] = G[i, j]
+
+
 SMALL_BATCH = 8   # below this many profiles a small matrix product runs its sum innermost, else its profiles
 
 
@@ -296,13 +320,28 @@ def product(A, X, Y, p0, p1, accumulate):
     """``Y[:, p] (+)= A @ X[:, p]`` for profiles ``p0 .. p1-1`` (``A`` (n, k), ``X`` (k, n_p), ``Y`` (n, n_p)).
 
     The same sums either way; for batches the profile loop is innermost (it vectorises), for one or
-    a few profiles the sum is (no loop set-up per matrix entry).
+    a few profiles the sum is, four rows at a time (their sums, each a chain of dependent
+    multiply-adds, then run side by side).
     """
     n, k = A.shape
     p0, p1 = uint64(p0), uint64(p1)     # unsigned profile indices: no negative-index check, the loops vectorise
     if p1 - p0 < SMALL_BATCH:
         for p in range(p0, p1):
-            for i in range(n):
+            i = 0
+            while i + 4 <= n:           # four rows side by side: four independent sums, each in order
+                s0 = Y[i, p] if accumulate else 0.0
+                s1 = Y[i + 1, p] if accumulate else 0.0
+                s2 = Y[i + 2, p] if accumulate else 0.0
+                s3 = Y[i + 3, p] if accumulate else 0.0
+                for j in range(k):
+                    x = X[j, p]
+                    s0 += A[i, j] * x
+                    s1 += A[i + 1, j] * x
+                    s2 += A[i + 2, j] * x
+                    s3 += A[i + 3, j] * x
+                Y[i, p], Y[i + 1, p], Y[i + 2, p], Y[i + 3, p] = s0, s1, s2, s3
+                i += 4
+            for i in range(i, n):
                 s = Y[i, p] if accumulate else 0.0
                 for j in range(k):
                     s += A[i, j] * X[j, p]
