@@ -50,7 +50,11 @@ def check_finite_result(name: str, *arrays) -> None:
     import numpy as np
 
     for array in arrays:
-        if not np.all(np.isfinite(array)):
+        # a sum is non-finite if any term is (NaN and inf propagate); only then (or on an overflow of
+        # the sum) is every element looked at, so a finite result costs one pass and no temporary
+        with np.errstate(over="ignore", invalid="ignore"):
+            total = np.sum(array)
+        if not np.isfinite(total) and not np.all(np.isfinite(array)):
             raise FloatingPointError(f"{name}: the result contains NaN or inf (numerically unstable run)")
 
 

@@ -285,7 +285,9 @@ class RoadProfile:
             object.__setattr__(self, name, view)
         mean_step = (x[-1] - x[0]) / (x.size - 1)
         object.__setattr__(self, "_dx", float(mean_step))
-        object.__setattr__(self, "_uniform", bool(steps.max() - steps.min() <= 1e-6 * mean_step))
+        spread = float(steps.max() - steps.min()) / mean_step
+        object.__setattr__(self, "_uniform", spread <= 1e-6)
+        object.__setattr__(self, "_equal_steps", spread <= 1e-8)    # equal to round-off (a generated grid)
 
     @property
     def n_profiles(self) -> int:
@@ -307,9 +309,10 @@ class RoadProfile:
         """``(n_profiles, n_samples)`` slopes ``dr/dx`` (m/m) at :attr:`x`.
 
         ``np.gradient(heights, x, axis=1)``: central differences inside,
-        one-sided first-order differences at the two ends.
+        one-sided first-order differences at the two ends (on a grid whose steps are equal to
+        round-off, as a generated one, with the grid's spacing: the same differences, faster).
         """
-        slopes = np.gradient(self.heights, self.x, axis=1)
+        slopes = np.gradient(self.heights, self._dx if self._equal_steps else self.x, axis=1)
         slopes.flags.writeable = False
         return slopes
 

@@ -36,8 +36,9 @@ from .approach import entry_state
 from .bridge import BridgeModel
 from .errors import check_finite_result, check_non_negative, check_positive
 from .integrators import Integrator, wilson
-from .march import (CONTACT_MODELS, Crossing, Histories, MomentEnvelope, check_contact, crossing_grid,
-                    make_crossing, march)  # noqa: F401 (re-exported)
+from .march import (CONTACT_MODELS, Crossing, check_contact, crossing_grid, make_crossing,  # noqa: F401 (re-exported)
+                    march)
+from .reducers import Histories, MomentEnvelope
 from .modal import modal_basis
 from .road import RoadProfile
 from .vehicle import Vehicle

@@ -11,7 +11,8 @@ from engine.approach import entry_state, impulse_responses
 from engine.batch import speed_factors
 from engine.bridge import Bridge, build_bridge_model
 from engine.integrators import newmark, wilson
-from engine.march import Histories, make_crossing, march
+from engine.march import make_crossing, march
+from engine.reducers import Histories
 from engine.modal import modal_basis
 from engine.presets import load_bridge, load_vehicle
 from engine.road import iso8608_profiles

@@ -19,7 +19,7 @@ USER_PATHS = """
 import dataclasses, json
 from numba.core.event import install_recorder
 from numba.core.registry import CPUDispatcher
-from engine import approach, kernel, march
+from engine import approach, kernel, march, reducers
 from engine.batch import speed_factors
 from engine.presets import load_bridge, load_vehicle
 from engine.scenario import KMH, RoadSpec, Scenario, run_scenario
@@ -27,7 +27,7 @@ from engine.warmup import warm_up
 from explorer import session
 
 def loaded():   # compiled functions called from Python and their specialisations in this process
-    return {f"{m.__name__}.{name}": len(getattr(m, name).signatures) for m in (kernel, march, approach)
+    return {f"{m.__name__}.{name}": len(getattr(m, name).signatures) for m in (kernel, march, reducers, approach)
             for name in dir(m) if isinstance(getattr(m, name), CPUDispatcher) and getattr(m, name).signatures}
 
 warm_up()
@@ -61,7 +61,7 @@ def test_warm_up_leaves_nothing_to_compile_for_the_user_paths():
     result = json.loads(process.stdout.strip().splitlines()[-1])
     assert result["compiled"] == []
     assert result["after_use"] == result["after_warm_up"]
-    assert "engine.kernel.advance" in result["after_warm_up"] and "engine.march._extremes" in result["after_warm_up"]
+    assert "engine.kernel.advance" in result["after_warm_up"] and "engine.reducers._envelope_block" in result["after_warm_up"]
     assert set(result["after_warm_up"].values()) == {1}, result["after_warm_up"]   # one specialisation each
 
 

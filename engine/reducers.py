@@ -1,0 +1,287 @@
+"""Reducers of a march (:func:`engine.march.march`): what is kept of each block of end-of-step states.
+
+* :class:`Histories` — every step: moments, deflections, tyre forces and contact, vehicle motion;
+* :class:`MomentEnvelope` — only the extremes over the crossing that the factors need, formed on
+  the fly (memory bounded whatever the number of profiles and steps).
+
+Both add to the kept modes' response ``B Φ_k η`` (N·m, m) the residual modes' contribution
+(:class:`Residual`, the static correction of :mod:`engine.modal`) when the basis is truncated.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, uint64
+
+from . import kernel
+from .march import Crossing, _kernel_inputs, start_forces
+
+FAST_MATH = kernel.FAST_MATH
+
+
+def _residual_scheme(c: Crossing) -> np.ndarray:
+    """Coefficients of the residual modes' step (:func:`_residual_node`): the scheme applied to an
+    inertia-free mode whose damping is the Rayleigh stiffness term, ``τ ẏ + y = y_static`` with
+    ``τ = β`` (s)."""
+    I, tau = c.integrator, c.basis.model.beta
+    return np.concatenate([[I.load_weights[0], I.load_weights[1], 1.0 / (1.0 + tau * I.A_C), tau],
+                           I.c_coef, I.L0, I.L1.ravel()]).astype(float)
+
+
+class Residual:
+    """The residual modes' contribution to one nodal quantity (moments or deflections).
+
+    The residual modes are stepped by the scheme itself, as modes without inertia whose damping is
+    the Rayleigh stiffness term (time constant ``τ = β``, which does not vanish for high modes: a
+    purely static one would lag the full solution by β). They share τ, so one step per node
+    does for all of them: at the θ-point their static response is
+    ``S_θ = −Σ_i [lines_i F_θ,i + w0 (lines_i⁰ − lines_i) L_i]`` with ``F_θ`` the step's θ-point tyre
+    forces, ``L`` the loads the scheme keeps at the step's start position and ``lines``/``lines⁰``
+    the residual influence lines at the step's end/start, ``lines_i = Σ_d N_d(ξ_i) table[dof_d]``
+    (:func:`engine.kernel.residual_lines`; ``table`` (2·n_nodes, n_nodes) per unit nodal force).
+    State (value, rate, acceleration) per node and profile, zero at rest.
+    """
+
+    def __init__(self, c: Crossing, table: np.ndarray, state, t0: int) -> None:
+        n_p, n_nodes = state.contact.shape[1], table.shape[1]
+        self.table = table
+        self.coef = _residual_scheme(c)
+        self.state = np.zeros((3, n_nodes, n_p))
+        n_axles = c.X.shape[1]
+        element, shape = np.zeros(n_axles, dtype=np.int64), np.zeros((n_axles, 4))
+        first = max(t0, c.first_coupled)                          # the first step that moves the bridge
+        kernel.shapes_under_axles(c.X[first], _kernel_inputs(c)[1], element, shape, np.zeros((n_axles, c.basis.n_modes)))
+        self.lines = np.zeros((n_axles, n_nodes))                 # at the start of the next step
+        kernel.residual_lines(table, element, shape, self.lines)
+        self.load = np.zeros(max(n_nodes, n_p))                   # scratch of the residual step
+
+    def add(self, out, k: int, n: int, total: np.ndarray) -> None:
+        """Step through rows ``k .. n-1`` of a block ``out`` (:data:`engine.kernel.Outputs`), adding the
+        residual to ``total`` (n_nodes, n - k, n_p)."""
+        _residual_step(out.elements[k:n], out.shapes[k:n], self.table, out.theta_forces[k:n], out.start_loads[k:n],
+                       self.coef, self.state, self.lines, total, self.load)
+
+
+@njit(cache=True, fastmath=FAST_MATH, inline="always")
+def _residual_node(t, node, elements, shapes, table, theta_forces, start_loads, coef, state, lines0, value):
+    """Step the residual state of ``node`` through step ``t`` for every profile; ``value[p]`` (n_p,) gets
+    the new residual value (the quantity's unit). ``lines0`` holds the lines at the step's start."""
+    w0, k1, tau = coef[0], coef[2], coef[3]
+    c0, c1, c2 = coef[4], coef[5], coef[6]
+    l0, l1, l2 = coef[7], coef[8], coef[9]
+    n_axles, n_p = theta_forces.shape[1], uint64(theta_forces.shape[2])
+    for p in range(n_p):
+        value[p] = 0.0
+    for i in range(n_axles):
+        end = 0.0
+        if elements[t, i] >= 0:
+            row = uint64(2 * elements[t, i])
+            end = (shapes[t, i, 0] * table[row, node] + shapes[t, i, 1] * table[row + uint64(1), node]
+                   + shapes[t, i, 2] * table[row + uint64(2), node] + shapes[t, i, 3] * table[row + uint64(3), node])
+        shift = w0 * (lines0[i, node] - end)
+        if end != 0.0 or shift != 0.0:
+            for p in range(n_p):
+                value[p] -= end * theta_forces[t, i, p] + shift * start_loads[t, i, p]
+    for p in range(n_p):
+        u, v, a = state[0, node, p], state[1, node, p], state[2, node, p]
+        x = k1 * (value[p] + tau * (c0 * u + c1 * v + c2 * a))
+        u1 = l0 * x + coef[10] * u + coef[11] * v + coef[12] * a
+        state[1, node, p] = l1 * x + coef[13] * u + coef[14] * v + coef[15] * a
+        state[2, node, p] = l2 * x + coef[16] * u + coef[17] * v + coef[18] * a
+        state[0, node, p] = u1
+        value[p] = u1
+
+
+@njit(cache=True, nogil=True, fastmath=FAST_MATH)
+def _residual_step(elements, shapes, table, theta_forces, start_loads, coef, state, lines0, total, load):
+    """``total[:, t, :] +=`` the residual response after each step t of a block (see :class:`Residual`);
+    ``lines0`` holds the lines at the first step's start and is left at the last step's end; ``load``
+    is scratch of at least max(n_nodes, n_p)."""
+    w0, k1, tau = coef[0], coef[2], coef[3]
+    c0, c1, c2 = coef[4], coef[5], coef[6]
+    l0, l1, l2 = coef[7], coef[8], coef[9]
+    n, n_axles, n_p = theta_forces.shape
+    n_nodes = table.shape[1]
+    small = n_p < kernel.SMALL_BATCH          # one or a few profiles: the node loop innermost
+    for t in range(n):
+        if small:
+            for p in range(n_p):
+                for node in range(n_nodes):
+                    load[node] = 0.0
+                for i in range(n_axles):
+                    f, L = theta_forces[t, i, p], start_loads[t, i, p]
+                    if elements[t, i] < 0:
+                        for node in range(n_nodes):
+                            load[node] -= w0 * lines0[i, node] * L
+                        continue
+                    row = uint64(2 * elements[t, i])
+                    r0, r1, r2, r3 = table[row], table[row + uint64(1)], table[row + uint64(2)], table[row + uint64(3)]
+                    s0, s1, s2, s3 = shapes[t, i, 0], shapes[t, i, 1], shapes[t, i, 2], shapes[t, i, 3]
+                    for node in range(n_nodes):
+                        end = s0 * r0[node] + s1 * r1[node] + s2 * r2[node] + s3 * r3[node]
+                        load[node] -= end * f + w0 * (lines0[i, node] - end) * L
+                for node in range(n_nodes):
+                    u, v, a = state[0, node, p], state[1, node, p], state[2, node, p]
+                    x = k1 * (load[node] + tau * (c0 * u + c1 * v + c2 * a))
+                    u1 = l0 * x + coef[10] * u + coef[11] * v + coef[12] * a
+                    state[1, node, p] = l1 * x + coef[13] * u + coef[14] * v + coef[15] * a
+                    state[2, node, p] = l2 * x + coef[16] * u + coef[17] * v + coef[18] * a
+                    state[0, node, p] = u1
+                    total[node, t, p] += u1
+        else:
+            for node in range(n_nodes):
+                _residual_node(t, node, elements, shapes, table, theta_forces, start_loads, coef, state, lines0, load)
+                for p in range(n_p):
+                    total[node, t, p] += load[p]
+        kernel.residual_lines(table, elements[t], shapes[t], lines0)
+
+
+class Histories:
+    """Reducer keeping every step (profile axis first; SI units, upward positive, sagging positive).
+
+    After :func:`engine.march.march`: ``moments``, ``deflection`` (n_p, n_t, n_nodes); ``contact_forces``,
+    ``in_contact`` (bool), ``compression`` (m, the tyre's compression including the static one; negative:
+    the wheel is above the surface), ``road_heights`` (n_p, n_t, n_axles); ``vehicle_displacements``,
+    ``vehicle_velocities`` (n_p, n_t, n_v). Steps before the march's start (an entry state) stay zero.
+    """
+
+    histories = True
+
+    def start(self, c: Crossing, state, t0: int) -> None:
+        n_p = state.contact.shape[1]
+        n_t, n_axles, n_nodes, n_v = c.n_t, c.X.shape[1], c.basis.model.n_nodes, c.tables.n_v
+        self.c = c
+        self.moments = np.zeros((n_p, n_t, n_nodes))
+        self.deflection = np.zeros((n_p, n_t, n_nodes))
+        self.contact_forces = np.zeros((n_p, n_t, n_axles))
+        self.in_contact = np.ones((n_p, n_t, n_axles), dtype=bool)
+        self.compression = np.zeros((n_p, n_t, n_axles))
+        self.vehicle_displacements = np.zeros((n_p, n_t, n_v))
+        self.vehicle_velocities = np.zeros((n_p, n_t, n_v))
+        self.road_heights = c.road_at(c.road.heights)
+        v = c.tables
+        self.vehicle_displacements[:, t0] = state.vehicle[0].T
+        self.vehicle_velocities[:, t0] = state.vehicle[1].T
+        self.contact_forces[:, t0] = (start_forces(c, state) * state.contact).T
+        self.in_contact[:, t0] = state.contact.T != 0.0
+        if v.dynamic:
+            self.compression[:, t0] = v.P / v.kt + self.road_heights[:, t0] - state.vehicle[0][v.dof].T
+        b = c.basis
+        if not b.complete:
+            self.residual = (Residual(c, b.residual_moments, state, t0), Residual(c, b.residual_deflections, state, t0))
+
+    def add(self, row: int, n: int, out) -> None:
+        b = self.c.basis
+        rows = slice(row, row + n)
+        forces = out.forces[:n]                                              # (n, n_axles, n_p)
+        k = max(0, min(n, self.c.first_coupled + 1 - row))                  # rows before it: the bridge is at rest
+        if k < n:
+            flat = out.eta[:, k:n].reshape(b.n_modes, -1)                    # (n_modes, (n - k) n_p)
+            moments = (b.moment_modes @ flat).reshape(b.model.n_nodes, n - k, -1)   # (n_nodes, n - k, n_p)
+            deflection = (b.deflection_modes @ flat).reshape(b.model.n_nodes, n - k, -1)
+            if not b.complete:
+                self.residual[0].add(out, k, n, moments)
+                self.residual[1].add(out, k, n, deflection)
+            self.moments[:, row + k:row + n] = moments.transpose(2, 1, 0)
+            self.deflection[:, row + k:row + n] = deflection.transpose(2, 1, 0)
+        self.contact_forces[:, rows] = forces.transpose(2, 0, 1)
+        if self.c.tables.dynamic:
+            self.in_contact[:, rows] = out.contact[:n].transpose(2, 0, 1) != 0.0
+            self.compression[:, rows] = out.compression[:n].transpose(2, 0, 1)
+        self.vehicle_displacements[:, rows] = out.vehicle[:n].transpose(2, 0, 1)
+        self.vehicle_velocities[:, rows] = out.vehicle_rate[:n].transpose(2, 0, 1)
+
+
+class MomentEnvelope:
+    """Reducer keeping, per profile and node, the largest and smallest total moment (N·m) over the
+    crossing (the bridge at rest counts as 0), and optionally the smallest nodal displacement (m)
+    and the smallest tyre force (N). After :func:`engine.march.march`: ``moment_max``, ``moment_min``,
+    ``deflection_min`` (n_p, n_nodes) and ``contact_min`` (n_p, n_axles).
+
+    The total at a node and step — kept modes plus residual — is formed and compared in one
+    compiled pass (:func:`_envelope_block`) and never stored.
+    """
+
+    histories = False
+
+    def __init__(self, deflections: bool = False, contact: bool = False) -> None:
+        self.deflections = deflections
+        self.contact = contact
+
+    def start(self, c: Crossing, state, t0: int) -> None:
+        n_p, n_nodes = state.contact.shape[1], c.basis.model.n_nodes
+        self.c = c
+        self._high = np.zeros((n_nodes, n_p))
+        self._low = np.zeros((n_nodes, n_p))
+        self._deflection_high = np.zeros((n_nodes, n_p))
+        self._deflection_low = np.zeros((n_nodes, n_p))
+        self._contact_low = start_forces(c, state) * state.contact
+        self._value = np.zeros(max(n_p, 1))
+        b = c.basis
+        if b.complete:            # no residual: empty tables, never read
+            none = Residual.__new__(Residual)
+            none.table, none.coef = np.zeros((0, n_nodes)), np.zeros(19)
+            none.state, none.lines = np.zeros((3, n_nodes, n_p)), np.zeros((len(c.tables.P), n_nodes))
+            self.residual = (none, none)
+        else:
+            self.residual = (Residual(c, b.residual_moments, state, t0), Residual(c, b.residual_deflections, state, t0))
+
+    def add(self, row: int, n: int, out) -> None:
+        b = self.c.basis
+        if self.contact:
+            np.minimum(self._contact_low, out.forces[:n].min(axis=0), out=self._contact_low)
+        k = max(0, min(n, self.c.first_coupled + 1 - row))                  # rows before it: the bridge is at rest
+        if k == n:
+            return
+        quantities = [(b.moment_modes, self._high, self._low, self.residual[0])]
+        if self.deflections:
+            quantities.append((b.deflection_modes, self._deflection_high, self._deflection_low, self.residual[1]))
+        for modes, high, low, residual in quantities:
+            _envelope_block(out.eta, k, n, modes, not b.complete, out.elements, out.shapes, residual.table,
+                            out.theta_forces, out.start_loads, residual.coef, residual.state, residual.lines,
+                            high, low, self._value)
+
+    @property
+    def moment_max(self) -> np.ndarray:
+        return self._high.T
+
+    @property
+    def moment_min(self) -> np.ndarray:
+        return self._low.T
+
+    @property
+    def deflection_min(self) -> np.ndarray:
+        return self._deflection_low.T
+
+    @property
+    def contact_min(self) -> np.ndarray:
+        return self._contact_low.T
+
+
+@njit(cache=True, nogil=True, fastmath=FAST_MATH)
+def _envelope_block(eta, k, n, modes, has_residual, elements, shapes, table, theta_forces, start_loads, coef,
+                    state, lines0, high, low, value):
+    """``high``/``low`` (n_nodes, n_p) ← max/min over rows ``k .. n-1`` of the block of the nodal total
+    ``modes @ η`` (``modes`` (n_nodes, n_modes), ``η`` = ``eta`` (n_modes, B, n_p)) plus, with
+    ``has_residual``, the residual (:func:`_residual_node`; ``lines0`` the lines at row k's start, left at
+    the last row's end). ``value`` is scratch of at least n_p."""
+    n_modes, _, n_p = eta.shape
+    n_nodes = modes.shape[0]
+    n_p = uint64(n_p)
+    for t in range(k, n):
+        for node in range(n_nodes):
+            if has_residual:
+                _residual_node(t, node, elements, shapes, table, theta_forces, start_loads, coef, state, lines0,
+                               value)
+            else:
+                for p in range(n_p):
+                    value[p] = 0.0
+            for m in range(n_modes):
+                c = modes[node, m]
+                for p in range(n_p):
+                    value[p] += c * eta[m, t, p]
+            for p in range(n_p):
+                high[node, p] = max(high[node, p], value[p])
+                low[node, p] = min(low[node, p], value[p])
+        if has_residual:
+            kernel.residual_lines(table, elements[t], shapes[t], lines0)
