@@ -55,11 +55,11 @@ class Residual:
         kernel.residual_lines(table, element, shape, self.lines)
         self.load = np.zeros(max(n_nodes, n_p))                   # scratch of the residual step
 
-    def add(self, out, k: int, n: int, total: np.ndarray) -> None:
+    def add(self, out, k: int, n: int, total: np.ndarray, first: int) -> None:
         """Step through rows ``k .. n-1`` of a block ``out`` (:data:`engine.kernel.Outputs`), adding the
-        residual to ``total`` (n_nodes, n - k, n_p)."""
+        residual to the histories ``total`` (n_p, n_t, n_nodes) at time indices ``first ..``."""
         _residual_step(out.elements[k:n], out.shapes[k:n], self.table, out.theta_forces[k:n], out.start_loads[k:n],
-                       self.coef, self.state, self.lines, total, self.load)
+                       self.coef, self.state, self.lines, total, first, self.load)
 
 
 @njit(cache=True, fastmath=FAST_MATH, inline="always")
@@ -93,8 +93,8 @@ def _residual_node(t, node, elements, shapes, table, theta_forces, start_loads, 
 
 
 @njit(cache=True, nogil=True, fastmath=FAST_MATH)
-def _residual_step(elements, shapes, table, theta_forces, start_loads, coef, state, lines0, total, load):
-    """``total[:, t, :] +=`` the residual response after each step t of a block (see :class:`Residual`);
+def _residual_step(elements, shapes, table, theta_forces, start_loads, coef, state, lines0, total, first, load):
+    """``total[:, first + t, :] +=`` the residual response after each step t of a block (see :class:`Residual`);
     ``lines0`` holds the lines at the first step's start and is left at the last step's end; ``load``
     is scratch of at least max(n_nodes, n_p)."""
     w0, k1, tau = coef[0], coef[2], coef[3]
@@ -127,12 +127,12 @@ def _residual_step(elements, shapes, table, theta_forces, start_loads, coef, sta
                     state[1, node, p] = l1 * x + coef[13] * u + coef[14] * v + coef[15] * a
                     state[2, node, p] = l2 * x + coef[16] * u + coef[17] * v + coef[18] * a
                     state[0, node, p] = u1
-                    total[node, t, p] += u1
+                    total[p, first + t, node] += u1
         else:
             for node in range(n_nodes):
                 _residual_node(t, node, elements, shapes, table, theta_forces, start_loads, coef, state, lines0, load)
                 for p in range(n_p):
-                    total[node, t, p] += load[p]
+                    total[p, first + t, node] += load[p]
         kernel.residual_lines(table, elements[t], shapes[t], lines0)
 
 
@@ -175,15 +175,15 @@ class Histories:
         rows = slice(row, row + n)
         forces = out.forces[:n]                                              # (n, n_axles, n_p)
         k = max(0, min(n, self.c.first_coupled + 1 - row))                  # rows before it: the bridge is at rest
-        if k < n:
-            flat = out.eta[:, k:n].reshape(b.n_modes, -1)                    # (n_modes, (n - k) n_p)
-            moments = (b.moment_modes @ flat).reshape(b.model.n_nodes, n - k, -1)   # (n_nodes, n - k, n_p)
-            deflection = (b.deflection_modes @ flat).reshape(b.model.n_nodes, n - k, -1)
+        if k < n:                                                           # kept modes, straight into the histories
+            first, last = row + k, row + n
+            for p in range(self.moments.shape[0]):
+                eta = out.eta[:, k:n, p].T                                  # (n - k, n_modes)
+                np.matmul(eta, b.moment_modes.T, out=self.moments[p, first:last])
+                np.matmul(eta, b.deflection_modes.T, out=self.deflection[p, first:last])
             if not b.complete:
-                self.residual[0].add(out, k, n, moments)
-                self.residual[1].add(out, k, n, deflection)
-            self.moments[:, row + k:row + n] = moments.transpose(2, 1, 0)
-            self.deflection[:, row + k:row + n] = deflection.transpose(2, 1, 0)
+                self.residual[0].add(out, k, n, self.moments, first)
+                self.residual[1].add(out, k, n, self.deflection, first)
         self.contact_forces[:, rows] = forces.transpose(2, 0, 1)
         if self.c.tables.dynamic:
             self.in_contact[:, rows] = out.contact[:n].transpose(2, 0, 1) != 0.0
