@@ -65,13 +65,13 @@ def entry_state(tables: VehicleTables, speed: float, road: RoadProfile, X: np.nd
     idx, t = road.interpolation(X)
     idx, t = idx.reshape(X.shape), t.reshape(X.shape)
     lo, hi = int(idx.min()), int(idx.max()) + 2
-    w_heights = np.zeros((3 * nv, hi - lo))
-    w_slopes = np.zeros((3 * nv, hi - lo))
-    by_row = gamma.transpose(1, 0, 2)                                  # (d, F, k) C array: one compiled layout
-    _accumulate_weights(by_row, w0, w1, idx - lo, t, tables.kt, tables.ct * speed, w_heights, w_slopes)
+    w_heights = np.zeros((hi - lo, 3 * nv))                            # grid point by grid point: the loop
+    w_slopes = np.zeros((hi - lo, 3 * nv))                             # below writes 3·n_v contiguous values
+    by_axle = np.ascontiguousarray(gamma.transpose(0, 2, 1))            # (F, k, d): Γ_j's column i contiguous
+    _accumulate_weights(by_axle, w0, w1, idx - lo, t, tables.kt, tables.ct * speed, w_heights, w_slopes)
     if heights is None:
-        return w_heights @ road.heights[:, lo:hi].T + w_slopes @ road.slopes[:, lo:hi].T
-    return w_heights @ heights[0][lo:hi] + w_slopes @ heights[1][lo:hi]
+        return w_heights.T @ road.heights[:, lo:hi].T + w_slopes.T @ road.slopes[:, lo:hi].T
+    return w_heights.T @ heights[0][lo:hi] + w_slopes.T @ heights[1][lo:hi]
 
 
 @njit(cache=True)
@@ -81,10 +81,10 @@ def _accumulate_weights(gamma, w0, w1, idx, t, kt, ct_v, w_heights, w_slopes):
     Step s's road force on axle i, ``K_t r + C_t v r'`` with ``r`` interpolated between grid points
     ``idx[s, i]`` and ``idx[s, i] + 1`` (weight ``t[s, i]``), enters the state at the first coupled
     step ``F`` with ``w0 Γ_{F-1-s}`` (the θ-point load of step s) plus ``w1 Γ_{F-s}`` (of step s-1);
-    ``gamma[r, j, i]`` is row r of ``Γ_j`` in column i.
+    ``gamma[j, i, r]`` is row r of ``Γ_j`` in column i; ``w_heights``/``w_slopes`` are (grid point, state row).
     """
-    first = gamma.shape[1]
-    rows = gamma.shape[0]
+    first = gamma.shape[0]
+    rows = gamma.shape[2]
     for s in range(first + 1):
         for i in range(idx.shape[1]):
             j, right = idx[s, i], t[s, i]
@@ -92,12 +92,12 @@ def _accumulate_weights(gamma, w0, w1, idx, t, kt, ct_v, w_heights, w_slopes):
             for r in range(rows):
                 c = 0.0
                 if s < first:
-                    c += w0 * gamma[r, first - 1 - s, i]
+                    c += w0 * gamma[first - 1 - s, i, r]
                 if s > 0:
-                    c += w1 * gamma[r, first - s, i]
+                    c += w1 * gamma[first - s, i, r]
                 if c != 0.0:
                     ch, cs = c * kt[i], c * ct_v[i]
-                    w_heights[r, j] += ch * left
-                    w_heights[r, j + 1] += ch * right
-                    w_slopes[r, j] += cs * left
-                    w_slopes[r, j + 1] += cs * right
+                    w_heights[j, r] += ch * left
+                    w_heights[j + 1, r] += ch * right
+                    w_slopes[j, r] += cs * left
+                    w_slopes[j + 1, r] += cs * right
