@@ -20,7 +20,7 @@ ROAD_SPACING = 0.01              # m, the road profiles' sample spacing (engine.
 MODEL_DENSE_MATRICES = 10        # (n_free, n_free) float64 arrays alive while a model is built
 SECONDS_PER_DOF3 = 3e-9          # dense generalised eigen-solution, one core
 SECONDS_PER_PROFILE_STEP = 4e-7  # one profile through one coupled step with its reduction, one core
-SECONDS_PER_STEP = 8e-6          # what a step costs whatever the number of profiles (one crossing: ~20 ms)
+SECONDS_PER_STEP = 5e-6          # what a step costs whatever the number of profiles (one crossing: ~13 ms)
 OVERHEAD = 1.5                   # temporaries on top of the arrays counted
 
 
