@@ -337,7 +337,9 @@ def build_bridge_model(bridge: Bridge) -> BridgeModel:
     np.add.at(K, (rows, cols), ke)
     np.add.at(M, (rows, cols), me)
     restrained = 2 * support_nodes
-    free = np.setdiff1d(np.arange(n_dof), restrained)
+    free_mask = np.ones(n_dof, dtype=bool)
+    free_mask[restrained] = False
+    free = np.flatnonzero(free_mask)
     K = K[np.ix_(free, free)]
     M = M[np.ix_(free, free)]
 

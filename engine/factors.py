@@ -58,21 +58,28 @@ def static_envelope(model: BridgeModel, vehicle: Vehicle, step: float = STATIC_S
     end = model.length + vehicle.length
     grid = np.linspace(0.0, end, int(np.ceil(end / step)) + 1)
     on_nodes = (model.x_nodes[None, :] + vehicle.axle_offsets[:, None]).ravel()
-    front = np.unique(np.concatenate([grid, on_nodes]))
+    front = _sorted_unique(np.concatenate([grid, on_nodes]))
     moments = _static_moments(model, vehicle, front)
     positions, extremes = [front], [moments]
     width = step
     sections = [s.node for s in model.sections]
     for _ in range(refine_levels):
         level = extremes[-1][:, sections]
-        best = np.unique(np.concatenate([positions[-1][np.argmax(level, axis=0)],
+        best = _sorted_unique(np.concatenate([positions[-1][np.argmax(level, axis=0)],
                                          positions[-1][np.argmin(level, axis=0)]]))
-        fine = np.unique(np.clip((best[:, None] + np.linspace(-width, width, 21)[None, :]).ravel(), 0.0, end))
+        fine = _sorted_unique(np.clip((best[:, None] + np.linspace(-width, width, 21)[None, :]).ravel(), 0.0, end))
         positions.append(fine)
         extremes.append(_static_moments(model, vehicle, fine))
         width /= 10
     all_moments = np.concatenate(extremes)
     return StaticEnvelope(np.concatenate(positions), all_moments.max(axis=0), all_moments.min(axis=0))
+
+
+def _sorted_unique(values: np.ndarray) -> np.ndarray:
+    """The distinct values of ``values``, ascending: ``np.unique``, which imports ``numpy.ma`` on its
+    first call in a process (about 9 ms, a whole crossing's worth)."""
+    ordered = np.sort(values, axis=None)
+    return ordered[np.concatenate(([True], ordered[1:] != ordered[:-1]))]
 
 
 def _static_moments(model: BridgeModel, vehicle: Vehicle, front: np.ndarray) -> np.ndarray:
