@@ -39,6 +39,7 @@ from .bridge import Bridge
 from .errors import InputError, check_finite_result
 from .integrators import WILSON_THETA
 from .scenario import DEFAULT_CONTACT, DEFAULT_MODES, KMH, RoadSpec, Scenario
+from .study_exec import execute
 from .vehicle import Vehicle
 
 STD_DDOF = 1  # standard deviations over profiles are sample standard deviations (n - 1)
@@ -400,9 +401,7 @@ def execute_units(units: list[WorkUnit], *, workers: int = 1, scheduler=None, st
 
     See :func:`engine.study_exec.execute` (Ctrl-C stops the workers; finished units stay in ``store``).
     """
-    from .study_exec import execute
-
-    return execute(units, workers=workers, scheduler=scheduler, store=store, resume=resume, progress=progress,
+    return execute(units, run_unit, workers=workers, scheduler=scheduler, store=store, resume=resume, progress=progress,
                    loaded=loaded)
 
 

@@ -1,6 +1,7 @@
 """Running work units: in this process, in local worker processes, or on a Dask cluster.
 
-Every unit is computed by :func:`engine.study.run_unit` on the same inputs wherever it runs,
+Every unit is computed by the function it is given (:func:`engine.study.run_unit`, passed in so that
+this module does not import the study) on the same inputs wherever it runs,
 so the results do not depend on where or in which order units run. Local workers are
 started with the ``spawn`` method and single-threaded BLAS (``OPENBLAS_NUM_THREADS`` etc.
 set to 1, as the command line does for itself); Dask's nanny starts its workers with the
@@ -83,7 +84,7 @@ def connect(address: str, timeout: float = DEFAULT_SCHEDULER_TIMEOUT):
             logger.setLevel(level)
 
 
-def execute(units, *, workers: int = 1, scheduler=None, store=None, resume: bool = False,
+def execute(units, run: Callable, *, workers: int = 1, scheduler=None, store=None, resume: bool = False,
             progress: Callable | None = None, loaded: list | None = None,
             scheduler_timeout: float = DEFAULT_SCHEDULER_TIMEOUT) -> list[dict[str, np.ndarray]]:
     """Results of every unit (in the order of ``units``).
@@ -91,6 +92,8 @@ def execute(units, *, workers: int = 1, scheduler=None, store=None, resume: bool
     Parameters
     ----------
     units : list of :class:`~engine.study.WorkUnit`.
+    run : the function that computes one unit (:func:`engine.study.run_unit`): a module-level function,
+        so that worker processes and Dask can unpickle it.
     workers : local processes (1 = this process), or ``"auto"``: the available cores, except for a job
         too small to repay starting processes (below :data:`POOL_MIN_COST` steps × profiles), which
         runs here. Ignored with ``scheduler``. The numbers do not depend on it.
@@ -103,8 +106,6 @@ def execute(units, *, workers: int = 1, scheduler=None, store=None, resume: bool
         tqdm bar is :class:`explorer.progress.ProgressBar`; the engine prints nothing.
     loaded : if a list, the units taken from the store are appended to it.
     """
-    from .study import run_unit
-
     automatic = isinstance(workers, str) and workers.strip().lower() == AUTO_WORKERS
     workers = check_workers(workers)
     if automatic and (scheduler is not None or sum(u.cost for u in units) < POOL_MIN_COST):
@@ -146,12 +147,12 @@ def execute(units, *, workers: int = 1, scheduler=None, store=None, resume: bool
 
         try:
             if client is not None:
-                _run_dask(client, units, todo, finished)
+                _run_dask(client, run, units, todo, finished)
             elif workers > 1 and len(todo) > 1:
-                _run_local_pool(units, todo, min(workers, len(todo)), finished)
+                _run_local_pool(run, units, todo, min(workers, len(todo)), finished)
             else:
                 for i in todo:
-                    finished(i, run_unit(units[i]))
+                    finished(i, run(units[i]))
         finally:
             if hasattr(progress, "close"):
                 progress.close()
@@ -183,13 +184,11 @@ def _single_threaded_blas():
                 os.environ[name] = value
 
 
-def _run_local_pool(units, todo: list[int], workers: int, finished: Callable) -> None:
-    from .study import run_unit
-
+def _run_local_pool(run: Callable, units, todo: list[int], workers: int, finished: Callable) -> None:
     context = multiprocessing.get_context("spawn")
     with _single_threaded_blas():  # inherited by the spawned workers before they import numpy
         pool = ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_worker_init)
-        futures = {pool.submit(run_unit, units[i]): i for i in todo}
+        futures = {pool.submit(run, units[i]): i for i in todo}
     try:
         pending = set(futures)
         while pending:
@@ -210,12 +209,10 @@ def _run_local_pool(units, todo: list[int], workers: int, finished: Callable) ->
 # ---------------------------------------------------------------------------
 # Dask
 # ---------------------------------------------------------------------------
-def _run_dask(client, units, todo: list[int], finished: Callable) -> None:
+def _run_dask(client, run: Callable, units, todo: list[int], finished: Callable) -> None:
     from distributed import as_completed
 
-    from .study import run_unit
-
-    futures = [client.submit(run_unit, units[i], key=f"vbi-unit-{units[i].digest}-{i}", pure=False,
+    futures = [client.submit(run, units[i], key=f"vbi-unit-{units[i].digest}-{i}", pure=False,
                              priority=len(todo) - rank) for rank, i in enumerate(todo)]
     index = {future.key: i for future, i in zip(futures, todo)}
     try:
