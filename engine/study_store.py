@@ -7,7 +7,7 @@ file. Each file also holds those settings as JSON and a SHA-256 digest of the se
 every array (name, dtype, shape, bytes); on load a file that is unreadable, truncated, of
 another dtype or shape, or whose digest does not match is *corrupt*: it is listed in
 :attr:`UnitStore.corrupt` and the unit is computed again (and its file replaced). Files are
-written to a temporary name in the same folder and renamed when complete (:func:`atomic_write`),
+written to a temporary name in the same folder and renamed when complete (:func:`engine.files.atomic_write`),
 so an interrupted run never leaves a half-written unit.
 """
 
@@ -17,11 +17,11 @@ import hashlib
 import json
 import os
 import re
-import tempfile
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
+
+from .files import atomic_write
 
 SETTINGS_KEY = "__settings__"
 DIGEST_KEY = "__digest__"
@@ -35,29 +35,6 @@ def content_digest(settings_json: str, arrays: dict[str, np.ndarray]) -> str:
         digest.update(f"{name}|{array.dtype.str}|{array.shape}|".encode())
         digest.update(array.tobytes())
     return digest.hexdigest()
-
-
-def atomic_write(path: str | os.PathLike, write: Callable, binary: bool = True) -> Path:
-    """Write ``path`` via ``write(handle)`` to a temporary file in the same folder, then rename it.
-
-    On any exception (also ``KeyboardInterrupt``) the temporary file is removed and ``path``
-    is left as it was.
-    """
-    path = Path(path)
-    fd, temp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb" if binary else "w", **({} if binary else {"encoding": "utf-8", "newline": ""})) as handle:
-            write(handle)
-        os.replace(temp, path)
-    except BaseException as exc:
-        try:
-            os.unlink(temp)
-        except OSError:
-            pass
-        if isinstance(exc, OSError) and exc.filename != str(path):   # name the file the user asked for
-            raise OSError(exc.errno, exc.strerror or str(exc), str(path)) from None
-        raise
-    return path
 
 
 def _slug(text: str) -> str:

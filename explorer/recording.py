@@ -32,9 +32,7 @@ from __future__ import annotations
 
 import errno
 import math
-import os
 import re
-import secrets
 from collections.abc import Callable, Iterable
 from pathlib import Path
 
@@ -42,6 +40,7 @@ import numpy as np
 import rerun as rr
 
 from engine.errors import InputError
+from engine.files import atomic_file
 from engine.scenario import ScenarioRun, run_scenario
 from engine.study import SweepResult
 
@@ -503,20 +502,16 @@ def write_recording(path, blueprint, log: Callable[[rr.RecordingStream], None], 
     On any error (or interruption) the temporary file is removed and nothing is left at ``path``.
     """
     path = check_rrd_path(path)
-    tmp = path.parent.resolve() / f".{path.name}.{secrets.token_hex(6)}.part"
     rec = rr.RecordingStream(APP_ID, send_properties=False)
-    try:
-        _file_io(lambda: rec.save(tmp, default_blueprint=blueprint), path)
-        if name:
-            rec.send_recording_name(name)
-        log(rec)
-        _file_io(rec.flush, path)
-        rec.disconnect()
-        os.replace(tmp, path)
-    except BaseException:
-        rec.disconnect()
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_file(path) as tmp:
+        try:
+            _file_io(lambda: rec.save(tmp, default_blueprint=blueprint), path)
+            if name:
+                rec.send_recording_name(name)
+            log(rec)
+            _file_io(rec.flush, path)
+        finally:
+            rec.disconnect()          # the file is closed before it is renamed or removed
     return path
 
 

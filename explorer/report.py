@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from engine.simulate import lift_off_intervals
-from engine.study_store import atomic_write
+from engine.files import atomic_write
 
 N_BRIDGE_FREQUENCIES = 10  # bridge frequencies listed in reports
 

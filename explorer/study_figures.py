@@ -12,7 +12,7 @@ import tempfile
 from pathlib import Path
 
 from engine.study import StudyResult
-from engine.study_store import atomic_write
+from engine.files import atomic_write
 
 
 

@@ -13,7 +13,7 @@ import json
 from pathlib import Path
 
 from engine.study import LOCATION_KEYS, STD_DDOF, StudyResult, SweepResult
-from engine.study_store import atomic_write
+from engine.files import atomic_write
 
 LOCATION_LABELS = {"max_sagging_x": "max_total_sagging_x_m", "max_hogging_x": "max_total_hogging_x_m"}
 
