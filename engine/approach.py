@@ -25,17 +25,21 @@ from .road import RoadProfile
 
 
 def impulse_responses(T: np.ndarray, B: np.ndarray, n: int) -> np.ndarray:
-    """``(n, d, k)`` array of ``T^j B`` for ``j = 0 .. n-1`` (by repeated doubling)."""
+    """``(n, d, k)`` array of ``T^j B`` for ``j = 0 .. n-1`` (by repeated doubling).
+
+    Computed transposed, ``(T^j B)ᵀ = Bᵀ (Tᵀ)^j``, so that the result is a view of an ``(n, k, d)``
+    C array: column i of ``T^j B`` is contiguous, the layout :func:`entry_state` reads.
+    """
     d, k = B.shape
-    out = np.empty((d, max(n, 1) * k))
-    out[:, :k] = B
-    done, power = 1, T.copy()
+    out = np.empty((max(n, 1) * k, d))
+    out[:k] = B.T
+    done, power = 1, T.T.copy()
     while done < n:
         step = min(done, n - done)
-        np.matmul(power, out[:, :step * k], out=out[:, done * k:(done + step) * k])
+        np.matmul(out[:step * k], power, out=out[done * k:(done + step) * k])
         done += step
         power = power @ power
-    return out[:, :n * k].reshape(d, n, k).transpose(1, 0, 2)
+    return out[:n * k].reshape(n, k, d).transpose(0, 2, 1)
 
 
 def entry_state(tables: VehicleTables, speed: float, road: RoadProfile, X: np.ndarray,
@@ -67,7 +71,7 @@ def entry_state(tables: VehicleTables, speed: float, road: RoadProfile, X: np.nd
     lo, hi = int(idx.min()), int(idx.max()) + 2
     w_heights = np.zeros((hi - lo, 3 * nv))                            # grid point by grid point: the loop
     w_slopes = np.zeros((hi - lo, 3 * nv))                             # below writes 3·n_v contiguous values
-    by_axle = np.ascontiguousarray(gamma.transpose(0, 2, 1))            # (F, k, d): Γ_j's column i contiguous
+    by_axle = gamma.transpose(0, 2, 1)                                 # (F, k, d) C array: Γ_j's column i contiguous
     _accumulate_weights(by_axle, w0, w1, idx - lo, t, tables.kt, tables.ct * speed, w_heights, w_slopes)
     if heights is None:
         return w_heights.T @ road.heights[:, lo:hi].T + w_slopes.T @ road.slopes[:, lo:hi].T

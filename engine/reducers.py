@@ -276,10 +276,17 @@ def _envelope_block(eta, k, n, modes, has_residual, elements, shapes, table, the
             else:
                 for p in range(n_p):
                     value[p] = 0.0
-            for m in range(n_modes):
-                c = modes[node, m]
+            m = 0
+            while m + 4 <= n_modes:       # four modes per pass: the same sum, in the same order, a quarter of the passes
+                c0, c1, c2, c3 = modes[node, m], modes[node, m + 1], modes[node, m + 2], modes[node, m + 3]
+                e0, e1, e2, e3 = eta[m, t], eta[m + 1, t], eta[m + 2, t], eta[m + 3, t]
                 for p in range(n_p):
-                    value[p] += c * eta[m, t, p]
+                    value[p] = value[p] + c0 * e0[p] + c1 * e1[p] + c2 * e2[p] + c3 * e3[p]
+                m += 4
+            for m in range(m, n_modes):
+                c, e = modes[node, m], eta[m, t]
+                for p in range(n_p):
+                    value[p] += c * e[p]
             for p in range(n_p):
                 high[node, p] = max(high[node, p], value[p])
                 low[node, p] = min(low[node, p], value[p])
