@@ -17,7 +17,7 @@ import viser
 from engine.errors import InputError
 from engine.presets import load_bridge
 from engine.scenario import ScenarioRun, run_scenario
-from engine.study import Critical, SweepResult, combine, speed_range, sweep_speed
+from engine.study import Critical, SweepResult, combine, speed_range, sweep
 
 from . import scene as geo
 from . import session as ss
@@ -31,6 +31,10 @@ FOLLOW_AHEAD_M = 4.0     # the follow camera looks this far ahead of the truck (
 
 
 MAX_MESSAGE = 160        # characters of a rejection message shown (a forged 1 MB value is not echoed)
+
+
+class _SweepSuperseded(Exception):
+    """Raised from a sweep's progress callback when a newer sweep of the session has started."""
 
 
 def shorten(text: str, limit: int = MAX_MESSAGE) -> str:
@@ -345,23 +349,37 @@ class ClientSession:
                          name="vbi-sweep").start()
 
     def _sweep(self, settings: ss.Settings, speeds: np.ndarray, profiles: int, generation: int) -> None:
+        """The sweep of the current configuration: on a random road (smooth included) the engine's sweep
+        (:func:`engine.study.sweep`, the same numbers as ``vbi sweep``), its progress shown and stopped when
+        a newer sweep starts; a bump or ramp, which the engine's sweeps do not take, one run per speed."""
         scenario = ss.scenario_for(settings)
         random_road = settings.road != "bump"
         n = profiles if random_road and settings.road != "smooth" else 1
-        rows = []
-        for i, v in enumerate(speeds):
+
+        def progress(unit, done: int, total: int) -> None:
             if generation != self._sweep_generation:
+                raise _SweepSuperseded()
+            self.panels.sweep_progress.value = 100.0 * done / total
+
+        if random_road:
+            try:
+                result = sweep(scenario.bridge, scenario.vehicle, settings.road, speeds, n, seed=settings.seed,
+                               approach=scenario.approach, dt=scenario.dt, integrator=scenario.integrator,
+                               theta=scenario.theta, modes=scenario.modes, contact=scenario.contact,
+                               progress=progress)
+            except _SweepSuperseded:
                 return
-            if random_road:
-                rows.append(sweep_speed(scenario.bridge, scenario.vehicle, settings.road, float(v), n,
-                                        seed=settings.seed, approach=scenario.approach))
-            else:
+        else:
+            rows = []
+            for i, v in enumerate(speeds):
+                progress(None, i, len(speeds))
                 run = run_scenario(ss.scenario_for(settings.replace(speed_kmh=float(v))), histories=False)
                 rows.append(dict(run.factors.values, max_sagging_x=run.factors.max_total_sagging_x,
                                  max_hogging_x=run.factors.max_total_hogging_x))
-            self.panels.sweep_progress.value = 100.0 * (i + 1) / len(speeds)
-        result = combine(scenario.bridge, scenario.vehicle, settings.road, settings.seed, n, speeds, rows,
-                         approach=scenario.approach)
+            progress(None, len(speeds), len(speeds))
+            result = combine(scenario.bridge, scenario.vehicle, settings.road, settings.seed, n, speeds, rows,
+                             approach=scenario.approach, dt=scenario.dt, integrator=scenario.integrator,
+                             theta=scenario.theta, modes=scenario.modes, contact=scenario.contact)
         if generation != self._sweep_generation:
             return
         self.sweep = result

@@ -217,21 +217,20 @@ def _interrupted(store: UnitStore | None, total_units: int) -> int:
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     from engine.presets import load_bridge, load_vehicle
-    from engine.study import _combine_units, execute_units, sweep_units
+    from engine.study import speed_range, sweep, sweep_units
 
     from . import study_report
 
     start = time.perf_counter()
     bridge, vehicle = load_bridge(args.bridge), load_vehicle(args.vehicle)
-    from engine.study import speed_range
-
     only_with(args, "theta", args.integrator == "wilson", "with --integrator wilson")
     only_with(args, "seed", args.roughness != "smooth", "to a rough road, not with --roughness smooth")
     speeds = speed_range(args.speeds)
-    units = sweep_units(bridge, vehicle, args.roughness, speeds, _number("profiles", args.profiles, int),
-                        _number("seed", args.seed or "1", int), _number("approach", args.approach),
-                        _number("dt", args.dt), args.integrator, _number("theta", args.theta or str(WILSON_THETA)), args.modes,
-                        args.contact)
+    settings = dict(n_profiles=_number("profiles", args.profiles, int), seed=_number("seed", args.seed or "1", int),
+                    approach=_number("approach", args.approach), dt=_number("dt", args.dt),
+                    integrator=args.integrator, theta=_number("theta", args.theta or str(WILSON_THETA)),
+                    modes=args.modes, contact=args.contact)
+    units = sweep_units(bridge, vehicle, args.roughness, speeds, **settings)   # validated and sized before it runs
     out = _out_folder(args.out, required=False)
     if args.resume and out is None:
         raise InputError("resume: needs --out DIR (finished work units are saved in DIR/units/)")
@@ -241,15 +240,14 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     announce_long(*estimate, threshold=30.0)
     store = UnitStore(out / UNITS_FOLDER) if out is not None else None
     try:
-        rows = execute_units(units, workers=workers, scheduler=client, store=store, resume=args.resume,
-                             progress=None if args.quiet else ProgressBar())
+        result = sweep(bridge, vehicle, args.roughness, speeds, **settings, workers=workers, scheduler=client,
+                       store=store, resume=args.resume, progress=None if args.quiet else ProgressBar())
     except KeyboardInterrupt:
         return _interrupted(store, len(units))
     finally:
         _report_corrupt(store)
         if client is not None:
             client.close()
-    result = _combine_units(units, rows)
     data = study_report.sweep_dict(result)
     if out is not None:
         for name, text in study_report.sweep_tables(result).items():
