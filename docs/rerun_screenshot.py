@@ -24,7 +24,7 @@ from pathlib import Path
 from playwright.sync_api import sync_playwright
 
 from engine.presets import load_bridge, load_vehicle
-from engine.study import sweep
+from engine.study import critical_runs, sweep
 from explorer.recording import record_critical, save_sweep_recording
 
 CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
@@ -71,7 +71,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         sweep_file = save_sweep_recording(result, tmp / "sweep.rrd")
-        paths = record_critical(result, tmp)
+        paths = record_critical(result, critical_runs(result), tmp)
         hdaf = next(p for p in paths if "_HDAF_" in p.name)
         shoot(hdaf, DOCS / "rerun.png", tmp, time_fraction=0.75)
         shoot(sweep_file, DOCS / "rerun-sweep.png", tmp)

@@ -38,7 +38,7 @@ from .batch import speed_factors
 from .bridge import Bridge
 from .errors import InputError, check_finite_result
 from .integrators import WILSON_THETA
-from .scenario import DEFAULT_CONTACT, DEFAULT_MODES, KMH, RoadSpec, Scenario
+from .scenario import DEFAULT_CONTACT, DEFAULT_MODES, KMH, RoadSpec, Scenario, ScenarioRun, run_scenario
 from .study_exec import execute
 from .vehicle import Vehicle
 
@@ -143,6 +143,25 @@ class SweepResult:
                         road=RoadSpec(roughness=self.roughness, seed=self.seed), approach=self.approach,
                         integrator=self.integrator, dt=self.dt, theta=self.theta, modes=self.modes,
                         contact=self.contact)
+
+def critical_runs(sweep: SweepResult) -> dict[str, ScenarioRun]:
+    """For every factor of ``sweep``, its worst crossing at its critical speed, with full histories.
+
+    The critical speed is the speed of the factor's largest mean over the profiles, the worst profile
+    the one with the largest value there (:meth:`SweepResult.critical`); it is run alone
+    (``first_profile`` = its index: the same road, so its factor equals the sweep's value). Factors
+    sharing a (speed, profile) share one run. Returns factor name → :class:`~engine.scenario.ScenarioRun`.
+    """
+    runs, shared = {}, {}
+    for name in sweep.factor_names:
+        crit = sweep.critical(name)
+        key = (crit.index, crit.worst_profile)
+        if key not in shared:
+            shared[key] = run_scenario(sweep.scenario(crit.speed_kmh), n_profiles=1, histories=True,
+                                       first_profile=crit.worst_profile)
+        runs[name] = shared[key]
+    return runs
+
 
 # ---------------------------------------------------------------------------
 # inputs

@@ -4,7 +4,8 @@ Pure ``log_*`` functions write engine results to a :class:`rerun.RecordingStream
 :func:`save_run_recording`, :func:`save_sweep_recording` and :func:`record_critical`
 write complete files (temporary name in the same folder, renamed when complete) that
 carry their default blueprint (:mod:`explorer.blueprints`), so they open laid out in
-``rerun FILE.rrd``. Nothing is spawned and no network is used.
+``rerun FILE.rrd``. Nothing is spawned, no network is used, and nothing is simulated here: the
+runs come from the engine (:func:`engine.scenario.run_scenario`, :func:`engine.study.critical_runs`).
 
 Entity paths and units of a single-run recording (timelines ``time``, a duration in s
 from the start of the run, and ``step``, the integration step number):
@@ -601,18 +602,18 @@ def critical_recording_name(sweep: SweepResult, factor: str, speed_kmh: float) -
     return f"{sweep_key(sweep)}_{_safe(factor)}_{_speed_label(speed_kmh)}kmh.rrd"
 
 
-def record_critical(sweep: SweepResult, directory) -> list[Path]:
-    """For every factor, re-run the worst crossing at its critical speed and save its full recording.
+def record_critical(sweep: SweepResult, runs: dict[str, ScenarioRun], directory) -> list[Path]:
+    """For every factor, save the recording of its worst crossing at its critical speed.
 
     The critical speed of a factor is the speed of its largest mean over the profiles, the
-    worst profile the one with the largest value there (:meth:`engine.study.SweepResult.critical`).
-    That profile is re-run alone with histories (``first_profile`` = its index, so it is the
-    same road and its factor equals the sweep's value) and saved by :func:`save_run_recording`.
-    Factors sharing a (speed, profile) share one simulation.
+    worst profile the one with the largest value there (:meth:`engine.study.SweepResult.critical`);
+    the crossings themselves come from :func:`engine.study.critical_runs` (this module only
+    logs). Each is saved by :func:`save_run_recording`.
 
     Parameters
     ----------
     sweep : SweepResult
+    runs : factor name → its critical crossing with histories (:func:`engine.study.critical_runs`).
     directory : str or Path
         Existing folder for the files, named by :func:`critical_recording_name`
         (``<bridge>_<vehicle>_<class>_<factor>_<speed>kmh.rrd``, speed in km/h).
@@ -630,16 +631,11 @@ def record_critical(sweep: SweepResult, directory) -> list[Path]:
     directory = Path(directory)
     if not directory.is_dir():
         raise InputError(f"record-critical: folder {str(directory)!r} does not exist")
-    runs: dict[tuple[int, int], ScenarioRun] = {}
     paths = []
     for name in sweep.factor_names:
         crit = sweep.critical(name)
-        key = (crit.index, crit.worst_profile)
-        if key not in runs:
-            runs[key] = run_scenario(sweep.scenario(crit.speed_kmh), n_profiles=1, histories=True,
-                                     first_profile=crit.worst_profile)
         note = (f"profile {crit.worst_profile} of seed {sweep.seed}: the largest {name} at its critical speed "
                 f"(sweep mean {crit.mean:.4f} ± {crit.std:.4f} over {sweep.n_profiles} profiles)")
         path = directory / critical_recording_name(sweep, name, crit.speed_kmh)
-        paths.append(save_run_recording(runs[key], path, 0, note))
+        paths.append(save_run_recording(runs[name], path, 0, note))
     return paths

@@ -178,13 +178,16 @@ def _recording_targets(args: argparse.Namespace) -> tuple[Path | None, Path | No
 
 def _write_recordings(sweeps: list, rrd: Path | None, folder: Path | None, data: dict) -> None:
     """Save the sweep recording and the critical-velocity recordings; list them in ``data``."""
+    from engine.study import critical_runs
+
     from .recording import record_critical, save_sweep_recording
 
     if rrd is not None:
         data["rrd"] = str(save_sweep_recording(sweeps, rrd))
     if folder is not None:
         folder.mkdir(exist_ok=True)
-        data["critical_recordings"] = [str(path) for sweep in sweeps for path in record_critical(sweep, folder)]
+        data["critical_recordings"] = [str(path) for sweep in sweeps
+                                       for path in record_critical(sweep, critical_runs(sweep), folder)]
 
 
 def _recordings_text(data: dict) -> str:

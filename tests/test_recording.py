@@ -17,7 +17,7 @@ from rerun.chunk import RrdReader
 from engine.errors import InputError
 from engine.presets import load_bridge, load_vehicle
 from engine.scenario import KMH, RoadSpec, Scenario, run_scenario
-from engine.study import sweep
+from engine.study import critical_runs, sweep
 from explorer import recording
 from explorer.cli import main
 
@@ -296,7 +296,7 @@ def test_a_study_of_several_sweeps_keeps_them_apart(tiny_sweep, tmp_path):
 # critical-velocity recordings
 # ---------------------------------------------------------------------------
 def test_record_critical_one_file_per_factor_at_the_critical_speeds(tiny_sweep, tmp_path):
-    paths = recording.record_critical(tiny_sweep, tmp_path)
+    paths = recording.record_critical(tiny_sweep, critical_runs(tiny_sweep), tmp_path)
     assert len(paths) == len(tiny_sweep.factor_names)
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(p.name for p in paths)   # no temporary files
     speeds = {55.0: "55", 70.0: "70", 85.5: "85.5"}
@@ -315,7 +315,7 @@ def test_record_critical_one_file_per_factor_at_the_critical_speeds(tiny_sweep, 
 
 def test_record_critical_needs_an_existing_folder(tiny_sweep, tmp_path):
     with pytest.raises(InputError, match="record-critical: folder"):
-        recording.record_critical(tiny_sweep, tmp_path / "missing")
+        recording.record_critical(tiny_sweep, {}, tmp_path / "missing")
 
 
 # ---------------------------------------------------------------------------
