@@ -42,7 +42,7 @@ import rerun as rr
 
 from engine.errors import InputError
 from engine.files import atomic_file
-from engine.scenario import ScenarioRun, run_scenario
+from engine.scenario import ScenarioRun
 from engine.study import SweepResult
 
 from . import blueprints
