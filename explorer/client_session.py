@@ -247,6 +247,12 @@ class ClientSession:
             self.request(seed=seed, profile=0)
             p.seed.value = seed
 
+        @p.home.on_click
+        def _(event) -> None:
+            p.follow.value = False           # the home view stays where it is put
+            if self.run is not None:
+                self._home_camera(self.run)
+
         @p.play.on_click
         def _(event) -> None:
             self.playback.playing = not self.playback.playing
@@ -451,8 +457,8 @@ class ClientSession:
         random_road = settings.road not in ("smooth", "bump")
         self.panels.readout.content = factors_markdown(run, settings.profile if random_road else None)
         self.panels.status.content = ""
-        if old is None:
-            self._home_camera(run)
+        if old is None or old.model.bridge.spans != run.model.bridge.spans:
+            self._home_camera(run)               # every new layout is framed whole
         self.run, self.run_settings = run, settings
         self.shown.append(settings)
 
@@ -469,10 +475,11 @@ class ClientSession:
         p._idx, p._run = idx, run
 
     def _home_camera(self, run: ScenarioRun) -> None:
-        length = run.model.length
+        """The home view (:func:`explorer.scene.home_view`): the whole bridge from the front and above."""
+        position, look_at = geo.home_view(run.model.length)
         self.client.camera.up_direction = (0.0, 0.0, 1.0)
-        self.client.camera.position = (0.3 * length - 6.0, -16.0 - 0.5 * length, 6.0)
-        self.client.camera.look_at = (0.75 * length, 0.0, -1.5)   # the panel covers the right of the view
+        self.client.camera.position = position
+        self.client.camera.look_at = look_at
 
     def _follow(self, pose: geo.TruckPose) -> None:
         x = float(pose.wheel_centre[:, 0].mean())

@@ -109,6 +109,7 @@ class Panels:
                                              max=ROAD_EXAGGERATION[1], step=1, initial_value=10,
                                              hint="road heights and suspension strokes; tyres are at true scale")
             self.follow = gui.add_checkbox("Follow truck", False)
+            self.home = gui.add_button("Home view", icon=viser.Icon.HOME, hint="frame the whole bridge")
             self.view_status = gui.add_markdown("")
         with gui.add_folder("Playback"):
             self.play = gui.add_button("Pause", icon=viser.Icon.PLAYER_PAUSE)

@@ -116,6 +116,15 @@ def surface_height(x: np.ndarray, road_x: np.ndarray, road_heights: np.ndarray, 
     return scale.road * r + scale.deck * deck_deflection_at(x, x_nodes, deflection)
 
 
+def home_view(length: float) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """Camera ``(position, look_at)`` (m, z up) that shows a bridge of ``length`` m whole: from the front
+    (negative y) and above, at a distance growing with the length, looking at 0.7 L so that the deck
+    sits in the left part of the view (the control panel covers the right). With the viewer's 75°
+    vertical field of view the ends stay inside a 16:10 canvas for any length, and a 5 m deck still
+    spans about a seventh of its width (``tests/test_explorer_scene.py``)."""
+    return (0.45 * length, -(0.9 * length + 8.0), 0.12 * length + 4.0), (0.7 * length, 0.0, -1.5)
+
+
 def display_grid(x_start: float, x_end: float, step: float = DISPLAY_STEP) -> np.ndarray:
     """Cross-section positions (m) of a road strip from ``x_start`` to ``x_end`` inclusive."""
     n = max(2, int(np.ceil((x_end - x_start) / step - 1e-9)) + 1)

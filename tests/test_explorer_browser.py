@@ -147,7 +147,7 @@ def screenshot_pixels(page) -> np.ndarray:
 
 CONTROLS = ["Speed [km/h]", "Roughness", "Bump height [cm]", "Span layout", "Custom spans [m]", "Vehicle",
             "Profile seed", "New profile", "Deflection exaggeration ×", "Road exaggeration ×", "Follow truck",
-            "Pause", "Restart", "Time [s]", "Playback rate ×", "Run sweep", "Load critical-speed run"]
+            "Home view", "Pause", "Restart", "Time [s]", "Playback rate ×", "Run sweep", "Load critical-speed run"]
 
 
 def test_page_loads_renders_the_deck_and_shows_every_control(tab):
@@ -449,3 +449,34 @@ def test_save_rerun_recording_button(tab, app):
             values.update({n: batch.column(n).to_pylist()[0][0] for n in run.factors.values
                            if n in batch.schema.names})
     assert values == {n: pytest.approx(float(v[0]), rel=1e-12) for n, v in run.factors.values.items()}
+
+
+def test_every_layout_is_framed_whole_and_home_view_brings_it_back(tab):
+    """After every layout change both ends of the deck are in view, its middle in the left part of
+    the canvas (the panel covers the right) and the deck at least a fifth of the canvas wide; after the
+    user has looked elsewhere, the Home view button (clicked in the page) frames the bridge again."""
+    page, session = tab
+    camera = session.client.camera
+
+    def framed(run) -> bool:
+        position, target = np.asarray(camera.position), np.asarray(camera.look_at)
+        points = [(x, 0.0, 0.0) for x in (0.0, run.model.length / 2, run.model.length)]
+        if any((np.asarray(point) - position) @ (target - position) <= 0 for point in points):
+            return False                                           # behind the camera
+        (x0, y0), (xm, _), (x1, y1) = (project(camera, point) for point in points)
+        width, height = camera.image_width, camera.image_height
+        inside = all(0 <= x <= width and 0 <= y <= height for x, y in ((x0, y0), (x1, y1)))
+        return inside and xm <= 0.6 * width and abs(x1 - x0) >= 0.2 * width
+
+    for layout, spans in (("simply supported 15 m", (15.0,)), ("3×15 m", (15.0, 15.0, 15.0))):
+        choose(page, "Span layout", layout)
+        run = wait_run(session, lambda s, spans=spans: s.spans == spans, f"the {layout} run")
+        wait_for(lambda run=run: framed(run), what=f"the {layout} bridge framed whole")
+    session.request(spans=(60.0, 60.0, 60.0))        # a long custom layout (as typed in Custom spans)
+    run = wait_run(session, lambda s: s.spans == (60.0, 60.0, 60.0), "the 3x60 m run")
+    wait_for(lambda: framed(run), what="the 180 m bridge framed whole")
+    camera.position = (200.0, 300.0, 50.0)          # the user has looked elsewhere
+    camera.look_at = (200.0, 400.0, 0.0)
+    assert not framed(run)
+    page.get_by_role("button", name="Home view").click()
+    wait_for(lambda: framed(run), what="the home view to frame the bridge")

@@ -165,3 +165,26 @@ def test_road_strip_faces_point_up():
     x = np.linspace(0.0, 2.0, 5)
     mesh = trimesh.Trimesh(geo.strip_vertices(x, np.zeros(5)), geo.strip_faces(5), process=False)
     assert np.all(mesh.face_normals[:, 2] > 0.99)
+
+
+@pytest.mark.parametrize("length", [5.0, 10.0, 15.0, 30.0, 45.0, 90.0, 180.0, 300.0])
+def test_home_view_shows_a_bridge_of_any_length_whole_left_of_the_panel(length):
+    """Pinhole projection with the viewer's 75° vertical field of view on a 1100 × 680 canvas: both
+    ends of the deck inside, its middle in the left 60 % (the panel covers the right), the deck at least
+    an eighth of the canvas wide (5–300 m: the explorer's layouts)."""
+    position, look_at = (np.asarray(v, dtype=float) for v in geo.home_view(length))
+    forward = (look_at - position) / np.linalg.norm(look_at - position)
+    right = np.cross(forward, (0.0, 0.0, 1.0))
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    width, height, f = 1100.0, 680.0, 1.0 / np.tan(np.radians(75.0) / 2)
+
+    def pixel(x):
+        rel = np.array([x, 0.0, 0.0]) - position
+        depth = rel @ forward
+        assert depth > 0
+        return ((f * (rel @ right) / depth / (width / height) + 1) / 2 * width, (1 - f * (rel @ up) / depth) / 2 * height)
+
+    (x0, y0), (xm, _), (x1, y1) = pixel(0.0), pixel(length / 2), pixel(length)
+    assert 0 < x0 < xm < x1 < width and 0 < y0 < height and 0 < y1 < height
+    assert xm < 0.6 * width and x1 - x0 > width / 8
