@@ -76,8 +76,12 @@ def _series(labels: list[str]) -> tuple:
     return tuple(out)
 
 
-_NOW_SCALE = {"now": up.Scale(range=(0.0, 1.0)), "x": up.Scale(time=False)}
-_AXES = (up.Axis(), up.Axis(), up.Axis(scale="now", show=False))
+# The "now" marker is 1 at the current sample and 0 elsewhere, on its own scale whose range starts a
+# little above 0: its zeros fall below the plot (uPlot clips them) and only the near-vertical spike to 1
+# at the current time is drawn — a cursor, not a line along the bottom.
+_NOW_SCALE = {"now": up.Scale(range=(0.05, 1.0)), "x": up.Scale(time=False)}
+# a y axis wide enough for signed thousands ("−1,500"), whose minus sign a narrower one cuts off
+_AXES = (up.Axis(), up.Axis(size=70), up.Axis(scale="now", show=False))
 
 
 class Panels:

@@ -480,3 +480,47 @@ def test_every_layout_is_framed_whole_and_home_view_brings_it_back(tab):
     assert not framed(run)
     page.get_by_role("button", name="Home view").click()
     wait_for(lambda: framed(run), what="the home view to frame the bridge")
+
+
+def test_plots_show_the_current_time_as_a_vertical_cursor_with_room_for_signed_labels(tab):
+    """The red "now" marker of a history plot is a vertical cursor only (no red line along the bottom,
+    as a 0/1 series on a 0–1 scale drew), and the moment axis is wide enough for a signed label such
+    as "-10,000" in the browser's own font (a narrower axis cut the minus sign off)."""
+    from explorer.panels import _AXES
+
+    page, session = tab
+    if session.playback.playing:
+        page.get_by_role("button", name="Pause").click()
+        wait_for(lambda: not session.playback.playing, what="pause")
+    duration = float(session.run.result.time[-1])
+    session.playback.seek(0.6 * duration)
+    handle = next(iter(session.panels.moment_plots.values()))
+    time_s = handle.data[0]
+    wait_for(lambda: abs(time_s[int(np.argmax(handle.data[-1]))] - 0.6 * duration) < 0.05,
+             what="the marker at the time shown")
+    canvas = page.locator(".uplot canvas").first
+    canvas.scroll_into_view_if_needed()
+    shots = [None]
+
+    def settled():
+        previous, shots[0] = shots[0], canvas.screenshot()
+        return previous is not None and previous == shots[0]
+
+    wait_for(settled, what="the plot to be drawn")
+    from PIL import Image
+
+    pixels = np.asarray(Image.open(io.BytesIO(shots[0])).convert("RGB")).astype(int)
+    pixels = pixels[: int(0.85 * pixels.shape[0])]          # the plot, above the legend (whose "now" key is red)
+    r, g, b = pixels[..., 0], pixels[..., 1], pixels[..., 2]
+    # #e03131 and its anti-aliased blends with the white background; not the "total" line #d9480f
+    # (g - b = 57) nor the darker pixels where it crosses the blue "static" line
+    now = (r > 200) & (r - g > 60) & (np.abs(g - b) < 20)
+    ys, xs = np.nonzero(now)
+    assert xs.size > 0, "no marker drawn"
+    assert xs.max() - xs.min() <= 6, "the marker is not a vertical line only"
+    assert ys.max() - ys.min() >= 0.4 * pixels.shape[0], "the marker does not span the plot's height"
+    # uPlot's default axis font; the axis size minus its ticks (10 px) and gap (5 px) must hold the label
+    width = page.evaluate("""() => { const c = document.createElement('canvas').getContext('2d');
+        c.font = '12px system-ui, -apple-system, "Segoe UI", Roboto, "Helvetica Neue", sans-serif';
+        return c.measureText('-10,000').width; }""")
+    assert width <= _AXES[1].get("size", 50) - 15, (width, _AXES[1])      # uPlot's default size is 50 px
