@@ -21,7 +21,7 @@ from engine.study import Critical, SweepResult, combine, speed_range, sweep
 
 from . import scene as geo
 from . import session as ss
-from .panels import DECK_EXAGGERATION, ROAD_EXAGGERATION, Panels, factors_markdown, plot_indices
+from .panels import DECK_EXAGGERATION, ROAD_EXAGGERATION, Panels, factors_markdown
 from .scene_view import SceneView
 
 FRAME_RATE = 40.0        # frames per second streamed to the browser
@@ -247,6 +247,11 @@ class ClientSession:
             self.request(seed=seed, profile=0)
             p.seed.value = seed
 
+        @p.show_approach.on_update
+        def _(event) -> None:
+            if self.run is not None:
+                self.panels.update_plots(self.run, self.playback.t)
+
         @p.home.on_click
         def _(event) -> None:
             p.follow.value = False           # the home view stays where it is put
@@ -448,7 +453,7 @@ class ClientSession:
                 or old.scenario.vehicle.n_axles != run.scenario.vehicle.n_axles:
             self.panels.build_plots(run)
         else:
-            self._update_plots(run)
+            self.panels.update_plots(run, self.playback.t)
         res = run.result
         self.playback.duration = float(res.time[-1])
         if front is not None:   # keep the truck where it was on the road
@@ -461,18 +466,6 @@ class ClientSession:
             self._home_camera(run)               # every new layout is framed whole
         self.run, self.run_settings = run, settings
         self.shown.append(settings)
-
-    def _update_plots(self, run: ScenarioRun) -> None:
-        p = self.panels
-        idx = plot_indices(len(run.result.time))
-        res = run.result
-        for section in run.model.sections:
-            handle = p.moment_plots[section.name]
-            handle.data = (res.time[idx], res.moments[0, idx, section.node] / 1e3,
-                           res.static_moments[idx, section.node] / 1e3, np.zeros(len(idx)))
-        forces = res.contact_forces[0][idx] / 1e3
-        p.contact_plot.data = (res.time[idx], *forces.T, np.zeros(len(idx)))
-        p._idx, p._run = idx, run
 
     def _home_camera(self, run: ScenarioRun) -> None:
         """The home view (:func:`explorer.scene.home_view`): the whole bridge from the front and above."""

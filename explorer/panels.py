@@ -21,15 +21,39 @@ DECK_EXAGGERATION = (1, 2000)
 ROAD_EXAGGERATION = (1, 50)
 
 
-def plot_indices(n: int, limit: int = MAX_PLOT_POINTS) -> np.ndarray:
-    """At most ``limit`` time-step indices spread over ``0 .. n-1`` (first and last included)."""
-    return np.unique(np.linspace(0, n - 1, min(n, limit)).round().astype(int))
+APPROACH_SHOWN_S = 0.5   # s of the approach the history plots show before the front axle reaches the deck
+
+
+def plot_indices(n: int, limit: int = MAX_PLOT_POINTS, start: int = 0) -> np.ndarray:
+    """At most ``limit`` time-step indices spread over ``start .. n-1`` (first and last included)."""
+    return np.unique(np.linspace(start, n - 1, min(n - start, limit)).round().astype(int))
+
+
+def history_start(run: ScenarioRun, show_approach: bool) -> int:
+    """First time index of the history plots: 0 with the approach, else :data:`APPROACH_SHOWN_S`
+    before the front axle reaches the deck (x = 0), so that the plots show the crossing itself."""
+    if show_approach:
+        return 0
+    res = run.result
+    enter = int(np.searchsorted(res.front_position, 0.0))
+    return max(0, enter - int(round(APPROACH_SHOWN_S / res.dt)))
+
+
+def contact_series(run: ScenarioRun, idx: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Contact plot data at steps ``idx`` (without the time and the marker): the force of every axle
+    (kN), a zero line, and 1 where a wheel has lost contact — off the road, or a bilateral tyre's
+    force ≤ 0 (as the wheel is drawn red) — drawn as a shaded band, else 0."""
+    res = run.result
+    forces = res.contact_forces[0][idx]
+    lost = (~res.in_contact[0][idx]) | (forces <= 0.0)
+    return (*(forces / 1e3).T, np.zeros(len(idx)), lost.any(axis=1).astype(float))
 
 
 def marker(time_s: np.ndarray, t: float) -> np.ndarray:
-    """The current-time marker series: 1 at the sample nearest ``t`` (s), 0 elsewhere (its own 0–1 scale)."""
+    """The current-time marker series: 1 at the sample nearest ``t`` (s), 0 elsewhere (its own scale);
+    all 0 — no cursor — while ``t`` lies before the plotted window (the truck still on the approach)."""
     out = np.zeros(len(time_s))
-    if len(time_s):
+    if len(time_s) and t >= time_s[0] - 0.5 * (time_s[-1] - time_s[0]) / max(1, len(time_s) - 1):
         out[int(np.argmin(np.abs(time_s - t)))] = 1.0
     return out
 
@@ -68,10 +92,11 @@ def _moment_plot(run: ScenarioRun, section, idx, t: float, order=None):
     return (time_s, total, static, marker(time_s, t))
 
 
-def _series(labels: list[str]) -> tuple:
+def _series(labels: list[str], extra: tuple = ()) -> tuple:
     out = [up.Series(label="t [s]")]
     for i, label in enumerate(labels):
         out.append(up.Series(label=label, stroke=SERIES_COLOURS[i % len(SERIES_COLOURS)], width=1.6))
+    out.extend(extra)
     out.append(up.Series(label="now", stroke="#e03131", width=1.5, scale="now"))
     return tuple(out)
 
@@ -82,6 +107,12 @@ def _series(labels: list[str]) -> tuple:
 _NOW_SCALE = {"now": up.Scale(range=(0.05, 1.0)), "x": up.Scale(time=False)}
 # a y axis wide enough for signed thousands ("−1,500"), whose minus sign a narrower one cuts off
 _AXES = (up.Axis(), up.Axis(size=70), up.Axis(scale="now", show=False))
+# the contact plot's lift-off band: the same trick as the marker, filled down to the plot's bottom
+_CONTACT_SCALES = {**_NOW_SCALE, "lift": up.Scale(range=(0.05, 1.0))}
+_CONTACT_AXES = (*_AXES, up.Axis(scale="lift", show=False))
+_ZERO = up.Series(label="0 kN", stroke="#868e96", width=1.0, dash=(4.0, 4.0))
+_LIFT_OFF = up.Series(label="lift-off", scale="lift", stroke="rgba(224, 49, 49, 0.0)", width=0.0,
+                      fill="rgba(224, 49, 49, 0.18)")
 
 
 class Panels:
@@ -125,6 +156,9 @@ class Panels:
         with gui.add_folder("Results"):
             self.readout = gui.add_markdown("Simulating …")
         self.plots = gui.add_folder("Histories")
+        with self.plots:
+            self.show_approach = gui.add_checkbox("Show approach", False,
+                                                  hint="plot the whole run, the approach included")
         with gui.add_folder("Speed sweep", expand_by_default=False):
             self.sweep_from = gui.add_number("From [km/h]", 40.0, min=ss.SPEED_KMH[0], max=ss.SPEED_KMH[1], step=5.0)
             self.sweep_to = gui.add_number("To [km/h]", 140.0, min=ss.SPEED_KMH[0], max=ss.SPEED_KMH[1], step=5.0)
@@ -145,7 +179,7 @@ class Panels:
             if handle is not None:
                 handle.remove()
         self.moment_plots = {}
-        idx = plot_indices(len(run.result.time))
+        idx = plot_indices(len(run.result.time), start=history_start(run, self.show_approach.value))
         with self.plots:
             for section in run.model.sections:
                 kind = "sagging" if section.kind == "sagging" else "hogging"
@@ -154,13 +188,23 @@ class Panels:
                     title=f"{section.name} ({kind}, x = {section.x:g} m): moment [kN·m]",
                     scales=_NOW_SCALE, axes=_AXES, aspect=2.0)
             n_axles = run.scenario.vehicle.n_axles
-            forces = run.result.contact_forces[0][idx] / 1e3
             self.contact_plot = self.gui.add_uplot(
-                data=(run.result.time[idx], *forces.T, marker(run.result.time[idx], 0.0)),
-                series=_series([f"axle {i + 1}" for i in range(n_axles)]),
-                title="Contact force per axle [kN]", scales=_NOW_SCALE, axes=_AXES, aspect=2.0)
+                data=(run.result.time[idx], *contact_series(run, idx), marker(run.result.time[idx], 0.0)),
+                series=_series([f"axle {i + 1}" for i in range(n_axles)], (_ZERO, _LIFT_OFF)),
+                title="Contact force per axle [kN]", scales=_CONTACT_SCALES, axes=_CONTACT_AXES, aspect=2.0)
         self._idx = idx
         self._run = run
+
+    def update_plots(self, run: ScenarioRun, t: float = 0.0) -> None:
+        """New data for the history plots of ``run`` (same sections and axles as the plots built), over
+        the window of :func:`history_start`, the marker at ``t`` (s)."""
+        idx = plot_indices(len(run.result.time), start=history_start(run, self.show_approach.value))
+        res = run.result
+        mark = marker(res.time[idx], t)
+        for section in run.model.sections:
+            self.moment_plots[section.name].data = _moment_plot(run, section, idx, t)
+        self.contact_plot.data = (res.time[idx], *contact_series(run, idx), mark)
+        self._idx, self._run = idx, run
 
     def update_markers(self, t: float) -> None:
         """Move the current-time marker of every history plot to ``t`` (s)."""

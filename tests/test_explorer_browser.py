@@ -362,6 +362,13 @@ def test_loss_of_contact_is_highlighted(tab):
     forces = run.result.contact_forces[0]
     assert forces.min() <= 0
     page.get_by_text("LOSS OF CONTACT").wait_for()
+    # the contact plot: a zero line and a shaded band exactly where a wheel has lost contact
+    wait_for(lambda: session.panels._run is run, what="the plots of the class E run")
+    time_s, *series, zero, band, _ = session.panels.contact_plot.data
+    shown = np.searchsorted(run.result.time, time_s)
+    assert np.all(zero == 0.0) and len(series) == run.scenario.vehicle.n_axles
+    np.testing.assert_array_equal(band, (forces[shown] <= 0).any(axis=1).astype(float))
+    assert band.sum() > 0
     if session.playback.playing:
         page.get_by_role("button", name="Pause").click()
     wait_for(lambda: not session.playback.playing, what="pause")
@@ -492,11 +499,11 @@ def test_plots_show_the_current_time_as_a_vertical_cursor_with_room_for_signed_l
     if session.playback.playing:
         page.get_by_role("button", name="Pause").click()
         wait_for(lambda: not session.playback.playing, what="pause")
-    duration = float(session.run.result.time[-1])
-    session.playback.seek(0.6 * duration)
+    res = session.run.result
+    t = float(np.interp(0.5 * session.run.model.length, res.front_position, res.time))   # front axle mid-bridge
+    session.playback.seek(t)
     handle = next(iter(session.panels.moment_plots.values()))
-    time_s = handle.data[0]
-    wait_for(lambda: abs(time_s[int(np.argmax(handle.data[-1]))] - 0.6 * duration) < 0.05,
+    wait_for(lambda: handle.data[-1].max() == 1.0 and abs(handle.data[0][int(np.argmax(handle.data[-1]))] - t) < 0.05,
              what="the marker at the time shown")
     canvas = page.locator(".uplot canvas").first
     canvas.scroll_into_view_if_needed()
@@ -524,3 +531,23 @@ def test_plots_show_the_current_time_as_a_vertical_cursor_with_room_for_signed_l
         c.font = '12px system-ui, -apple-system, "Segoe UI", Roboto, "Helvetica Neue", sans-serif';
         return c.measureText('-10,000').width; }""")
     assert width <= _AXES[1].get("size", 50) - 15, (width, _AXES[1])      # uPlot's default size is 50 px
+
+
+def test_history_plots_show_the_crossing_and_the_approach_on_request(tab):
+    """By default the plots start half a second before the front axle reaches the deck (the approach,
+    three quarters of a run, is left out); "Show approach" in the page plots the whole run."""
+    from explorer.panels import APPROACH_SHOWN_S
+
+    page, session = tab
+    run = session.run
+    res = run.result
+    enter = float(np.interp(0.0, res.front_position, res.time))
+    first = lambda: session.panels.contact_plot.data[0][0]                      # noqa: E731
+    assert enter - APPROACH_SHOWN_S - res.dt <= first() <= enter - APPROACH_SHOWN_S + res.dt
+    assert all(handle.data[0][0] == first() for handle in session.panels.moment_plots.values())
+    assert session.panels.contact_plot.data[0][-1] == res.time[-1]
+    page.get_by_label("Show approach").check()
+    wait_for(lambda: first() == 0.0, what="the plots to start at t = 0")
+    assert all(handle.data[0][0] == 0.0 for handle in session.panels.moment_plots.values())
+    page.get_by_label("Show approach").uncheck()
+    wait_for(lambda: first() > 0.0, what="the plots to leave the approach out again")
