@@ -235,6 +235,7 @@ class ClientSession:
         self._control(p.layout, lambda v: self._layout(v, p.spans.value))
         self._control(p.spans, lambda v: self._layout(p.layout.value, v) if p.layout.value == "custom" else None)
         self._control(p.vehicle, lambda v: self.request(vehicle=v))
+        self._control(p.contact, lambda v: self.request(contact=v))
         self._control(p.seed, lambda v: self.request(seed=v, profile=0))
         self._control(p.deck_scale, lambda v: self._set_scale(deck=v), p.view_status)
         self._control(p.road_scale, lambda v: self._set_scale(road=v), p.view_status)
@@ -429,6 +430,7 @@ class ClientSession:
         p.road.value = settings.road
         p.bump.value = settings.bump_height * 100.0
         p.vehicle.value = settings.vehicle
+        p.contact.value = settings.contact
         p.seed.value = settings.seed
         layout = next((name for name, preset in ss.LAYOUTS.items()
                        if preset is not None and load_bridge(preset).spans == settings.spans), "custom")

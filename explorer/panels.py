@@ -134,6 +134,8 @@ class Panels:
             self.spans = gui.add_text("Custom spans [m]", "15, 20",
                                       hint="1-5 spans of 5-60 m (whole metres), e.g. '15, 20'; choose 'custom'")
             self.vehicle = gui.add_dropdown("Vehicle", tuple(preset_names("vehicles")), initial_value=defaults.vehicle)
+            self.contact = gui.add_dropdown("Tyre contact", ss.CONTACT_MODELS, initial_value=defaults.contact,
+                                            hint="bilateral: the paper's linear tyre; unilateral: a wheel lifts off")
             self.seed = gui.add_number("Profile seed", defaults.seed, min=ss.SEED[0], max=ss.SEED[1], step=1)
             self.new_profile = gui.add_button("New profile", hint="next seed")
             self.status = gui.add_markdown("")

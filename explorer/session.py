@@ -20,6 +20,7 @@ from typing import Callable
 
 from engine.bridge import Bridge
 from engine.errors import InputError
+from engine.march import CONTACT_MODELS
 from engine.presets import load_bridge, load_vehicle, preset_names
 from engine.scenario import KMH, RoadSpec, Scenario, ScenarioRun, run_scenario
 
@@ -131,6 +132,8 @@ def validate(settings: Settings) -> Settings:
     _in_range("bump height", settings.bump_height, *BUMP_HEIGHT_M, "m")
     _integer("seed", settings.seed, *SEED)
     _integer("profile", settings.profile, 0, MAX_PROFILE)
+    if settings.contact not in CONTACT_MODELS:
+        raise InputError(f"tyre contact: unknown {settings.contact!r} (choose from {', '.join(CONTACT_MODELS)})")
     check_session_budget(settings)
     return settings
 

@@ -145,7 +145,7 @@ def screenshot_pixels(page) -> np.ndarray:
     return np.asarray(Image.open(io.BytesIO(page.screenshot())).convert("RGB")).astype(int)
 
 
-CONTROLS = ["Speed [km/h]", "Roughness", "Bump height [cm]", "Span layout", "Custom spans [m]", "Vehicle",
+CONTROLS = ["Speed [km/h]", "Roughness", "Bump height [cm]", "Span layout", "Custom spans [m]", "Vehicle", "Tyre contact",
             "Profile seed", "New profile", "Deflection exaggeration ×", "Road exaggeration ×", "Follow truck",
             "Home view", "Pause", "Restart", "Time [s]", "Playback rate ×", "Run sweep", "Load critical-speed run"]
 
@@ -402,6 +402,17 @@ def test_loss_of_contact_is_highlighted(tab):
 
     wait_for(wheel_is_red, what="the lifted wheel to be drawn red where the camera puts it")
     page.get_by_label("Follow truck").uncheck()
+    # unilateral tyres chosen in the page: the wheels leave the road, no tyre pulls, the band marks the flights
+    choose(page, "Tyre contact", "unilateral")
+    run = wait_run(session, lambda s: s.contact == "unilateral" and s.road == "E", "the unilateral run")
+    assert run.result.contact_model == "unilateral" and run.scenario.contact == "unilateral"
+    off = ~run.result.in_contact[0]
+    assert off.any() and run.result.contact_forces[0].min() >= 0.0
+    wait_for(lambda: session.panels._run is run, what="the plots of the unilateral run")
+    time_s, *_, band, _ = session.panels.contact_plot.data
+    np.testing.assert_array_equal(band, off[np.searchsorted(run.result.time, time_s)].any(axis=1).astype(float))
+    choose(page, "Tyre contact", "bilateral")
+    wait_run(session, lambda s: s.contact == "bilateral", "the bilateral run again")
 
 
 def test_speed_sweep_and_load_the_critical_run(tab):

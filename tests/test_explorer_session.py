@@ -20,6 +20,7 @@ from waiting import TIMEOUT_S, wait_until
     ({"spans": (3.0,)}, "spans"), ({"spans": (15.2,)}, "spans"), ({"spans": (15.0,) * 6}, "spans"),
     ({"spans": ()}, "spans"), ({"vehicle": "bus"}, "vehicle"), ({"seed": -1}, "seed"), ({"seed": 1.5}, "seed"),
     ({"seed": 100_000}, "seed"), ({"bump_height": 0.5}, "bump height"), ({"profile": -2}, "profile"),
+    ({"contact": "sticky"}, "tyre contact"),
 ])
 def test_out_of_range_settings_are_rejected_naming_the_field(changes, field):
     with pytest.raises(InputError, match=f"^{field}: "):
