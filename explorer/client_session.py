@@ -249,8 +249,9 @@ class ClientSession:
             p.seed.value = seed
 
         @p.show_approach.on_update
-        def _(event) -> None:
+        def _(event) -> None:               # the plots' window and the playback loop's start
             if self.run is not None:
+                self.playback.start = self.panels.window_start(self.run)
                 self.panels.update_plots(self.run, self.playback.t)
 
         @p.home.on_click
@@ -458,8 +459,11 @@ class ClientSession:
             self.panels.update_plots(run, self.playback.t)
         res = run.result
         self.playback.duration = float(res.time[-1])
+        self.playback.start = self.panels.window_start(run)
         if front is not None:   # keep the truck where it was on the road
             self.playback.t = float(np.clip((front - res.front_position[0]) / res.speed, 0.0, res.time[-1]))
+        else:                   # the first run: from the loop's start
+            self.playback.t = self.playback.start
         self.panels.time.max = round(float(res.time[-1]), 2)
         random_road = settings.road not in ("smooth", "bump")
         self.panels.readout.content = factors_markdown(run, settings.profile if random_road else None)

@@ -197,6 +197,11 @@ class Panels:
         self._idx = idx
         self._run = run
 
+    def window_start(self, run: ScenarioRun) -> float:
+        """Time (s) the history plots start at, and the playback loop: 0 with *Show approach*, else
+        :data:`APPROACH_SHOWN_S` before the front axle reaches the deck."""
+        return float(run.result.time[history_start(run, self.show_approach.value)])
+
     def update_plots(self, run: ScenarioRun, t: float = 0.0) -> None:
         """New data for the history plots of ``run`` (same sections and axles as the plots built), over
         the window of :func:`history_start`, the marker at ``t`` (s)."""

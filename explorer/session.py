@@ -247,11 +247,14 @@ class Simulator:
 class Playback:
     """Playback clock: simulated time ``t`` (s) advancing at ``rate`` × wall time while playing.
 
-    At the end of the crossing it holds for ``hold_s`` wall seconds and starts again.
+    At the end of the crossing it holds for ``hold_s`` wall seconds and starts again at ``start``
+    (s; the explorer's default is shortly before the front axle reaches the deck: the approach is
+    simulated, not replayed every loop). Restart goes to ``start`` too; seeking may go anywhere.
     """
 
     duration: float = 0.0
     t: float = 0.0
+    start: float = 0.0
     rate: float = 1.0
     playing: bool = True
     hold_s: float = 1.0
@@ -263,7 +266,7 @@ class Playback:
             if self.t >= self.duration:
                 self._held += wall_dt
                 if self._held >= self.hold_s:
-                    self.t, self._held = 0.0, 0.0
+                    self.t, self._held = self.start, 0.0
             else:
                 self.t = min(self.duration, self.t + wall_dt * self.rate)
         return self.t
@@ -276,7 +279,7 @@ class Playback:
         self._held = 0.0
 
     def restart(self) -> None:
-        self.t, self._held, self.playing = 0.0, 0.0, True
+        self.t, self._held, self.playing = self.start, 0.0, True
 
 
 def step_index(time_s, t: float) -> int:

@@ -209,7 +209,7 @@ def test_readme_screenshot(tab, tmp_path):
     page.get_by_role("button", name="Play").click()
     wait_for(lambda: session.playback.playing, what="play")
     page.get_by_role("button", name="Restart").click()
-    wait_for(lambda: session.playback.t < 1.0, what="restart")
+    wait_for(lambda: session.playback.t < session.playback.start + 1.0, what="restart")
     assert session.playback.playing
     # the following tests drive controls: pause this tab so that the (software-rendered) browser
     # is not busy drawing 40 frames a second; a new run is still drawn when it is swapped in
@@ -545,8 +545,9 @@ def test_plots_show_the_current_time_as_a_vertical_cursor_with_room_for_signed_l
 
 
 def test_history_plots_show_the_crossing_and_the_approach_on_request(tab):
-    """By default the plots start half a second before the front axle reaches the deck (the approach,
-    three quarters of a run, is left out); "Show approach" in the page plots the whole run."""
+    """By default the plots and the playback loop start half a second before the front axle reaches the
+    deck (the approach, three quarters of a run, is simulated but not replayed); "Show approach" in the
+    page plots and plays the whole run."""
     from explorer.panels import APPROACH_SHOWN_S
 
     page, session = tab
@@ -557,8 +558,11 @@ def test_history_plots_show_the_crossing_and_the_approach_on_request(tab):
     assert enter - APPROACH_SHOWN_S - res.dt <= first() <= enter - APPROACH_SHOWN_S + res.dt
     assert all(handle.data[0][0] == first() for handle in session.panels.moment_plots.values())
     assert session.panels.contact_plot.data[0][-1] == res.time[-1]
+    assert session.playback.start == first()                                   # the loop starts there too
     page.get_by_label("Show approach").check()
     wait_for(lambda: first() == 0.0, what="the plots to start at t = 0")
     assert all(handle.data[0][0] == 0.0 for handle in session.panels.moment_plots.values())
+    assert session.playback.start == 0.0
     page.get_by_label("Show approach").uncheck()
     wait_for(lambda: first() > 0.0, what="the plots to leave the approach out again")
+    assert session.playback.start == first()

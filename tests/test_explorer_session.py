@@ -128,6 +128,13 @@ def test_playback_clock():
         clock.seek(5.0)
     clock.seek(2.5)
     assert clock.t == 2.5
+    clock.start = 1.5                            # the loop starts near the deck, not at t = 0
+    clock.seek(0.5)                              # … but seeking may go anywhere
+    assert clock.t == 0.5
+    assert clock.advance(10.0) == 4.0 and clock.advance(1.1) == 1.5
+    clock.seek(3.0)
+    clock.restart()
+    assert clock.t == 1.5 and clock.playing
     assert ss.step_index(np.arange(0, 1.0, 0.002), 0.5011) == 251
 
 
