@@ -363,18 +363,20 @@ def simulate_dense(model: BridgeModel, vehicle: Vehicle, speed: float, road: Roa
     return result
 
 
-def lift_off_intervals(result: RunResult, profile: int = 0) -> list[list[dict]]:
+def lift_off_intervals(result: RunResult, profile: int = 0, lost: np.ndarray | None = None) -> list[list[dict]]:
     """Every interval in which a wheel was off the surface, per axle, for one profile.
 
     Returns one list per axle of ``{"t_start", "t_end", "x_start", "x_end", "duration", "max_gap"}``:
     times (s) of the first step off the surface and of the first step back on it (the last time
     of the run if it never lands), the axle's x (m from the bridge's left end) at those steps, the
     duration (s) and the largest wheel–surface gap (m, ``max(0, −compression)``). Empty lists for
-    bilateral contact, where the tyre never leaves the surface.
+    bilateral contact, where the tyre never leaves the surface. ``lost`` (n_t, n_axles) bool replaces
+    "off the surface" by another condition, e.g. a bilateral tyre's force ≤ 0 (its "gap" is then how
+    far the pulling tyre is stretched).
     """
     out = []
     for i in range(result.axle_positions.shape[1]):
-        off = ~result.in_contact[profile, :, i]
+        off = ~result.in_contact[profile, :, i] if lost is None else np.asarray(lost[:, i], dtype=bool)
         intervals = []
         edges = np.flatnonzero(np.diff(np.concatenate([[0], off.astype(np.int8), [0]])))
         for start, stop in zip(edges[::2], edges[1::2]):

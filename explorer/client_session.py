@@ -90,6 +90,7 @@ class ClientSession:
         self.shown: list[ss.Settings] = []     # settings of every run swapped in, in order
         self.rejected: list[str] = []          # messages of rejected control values
         self.sweep: SweepResult | None = None
+        self._events: dict[str, dict] = {}      # the run's losses of contact, by dropdown label
         self.last_pose: geo.TruckPose | None = None
         self._pending: tuple | None = None
         self._sweep_generation = 0
@@ -253,6 +254,12 @@ class ClientSession:
             if self.run is not None:
                 self.playback.start = self.panels.window_start(self.run)
                 self.panels.update_plots(self.run, self.playback.t)
+
+        @p.events.on_update
+        def _(event) -> None:               # go to a loss of contact, paused at its first step
+            chosen = self._events.get(p.events.value)
+            if event.client is not None and chosen is not None:
+                self._scrub(chosen["t_start"])
 
         @p.home.on_click
         def _(event) -> None:
@@ -467,6 +474,7 @@ class ClientSession:
         self.panels.time.max = round(float(res.time[-1]), 2)
         random_road = settings.road not in ("smooth", "bump")
         self.panels.readout.content = factors_markdown(run, settings.profile if random_road else None)
+        self._events = self.panels.show_events(run)
         self.panels.status.content = ""
         if old is None or old.model.bridge.spans != run.model.bridge.spans:
             self._home_camera(run)               # every new layout is framed whole

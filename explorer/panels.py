@@ -12,6 +12,7 @@ import viser.uplot as up
 
 from engine.presets import preset_names
 from engine.scenario import ScenarioRun
+from engine.simulate import lift_off_intervals
 
 from . import session as ss
 
@@ -47,6 +48,27 @@ def contact_series(run: ScenarioRun, idx: np.ndarray) -> tuple[np.ndarray, ...]:
     forces = res.contact_forces[0][idx]
     lost = (~res.in_contact[0][idx]) | (forces <= 0.0)
     return (*(forces / 1e3).T, np.zeros(len(idx)), lost.any(axis=1).astype(float))
+
+
+NO_EVENTS = "none in this run"
+MAX_EVENTS = 50          # events listed in the Loss of contact dropdown (the earliest)
+
+
+def contact_events(run: ScenarioRun) -> list[dict]:
+    """Every interval in which a wheel lost contact (off the road, or a bilateral tyre's force ≤ 0), in
+    time order: ``{"axle" (1-based), "t_start", "t_end", "x_start", "x_end", "duration", "max_gap"}``
+    (s, m; :func:`engine.simulate.lift_off_intervals`)."""
+    res = run.result
+    lost = (~res.in_contact[0]) | (res.contact_forces[0] <= 0.0)
+    per_axle = lift_off_intervals(res, 0, lost)
+    events = [{"axle": i + 1, **event} for i, intervals in enumerate(per_axle) for event in intervals]
+    return sorted(events, key=lambda e: (e["t_start"], e["axle"]))
+
+
+def event_label(event: dict) -> str:
+    """One line of the Loss of contact dropdown: axle, time (s), x (m), duration (ms), largest gap (mm)."""
+    return (f"axle {event['axle']}: t = {event['t_start']:.3f} s, x = {event['x_start']:.2f} m, "
+            f"{event['duration'] * 1e3:.0f} ms, gap {event['max_gap'] * 1e3:.2f} mm")
 
 
 def marker(time_s: np.ndarray, t: float) -> np.ndarray:
@@ -157,6 +179,8 @@ class Panels:
             self.playback_status = gui.add_markdown("")
         with gui.add_folder("Results"):
             self.readout = gui.add_markdown("Simulating …")
+            self.events = gui.add_dropdown("Loss of contact", (NO_EVENTS,), initial_value=NO_EVENTS,
+                                           hint="every interval a wheel lost contact: choose one to go there (paused)")
         self.plots = gui.add_folder("Histories")
         with self.plots:
             self.show_approach = gui.add_checkbox("Show approach", False,
@@ -221,6 +245,14 @@ class Panels:
             handle.data = (*handle.data[:-1], mark)
         if self.contact_plot is not None:
             self.contact_plot.data = (*self.contact_plot.data[:-1], mark)
+
+    def show_events(self, run: ScenarioRun) -> dict[str, dict]:
+        """List ``run``'s losses of contact in the dropdown (the first :data:`MAX_EVENTS`); returns label → event."""
+        events = {event_label(e): e for e in contact_events(run)[:MAX_EVENTS]}
+        labels = tuple(events) or (NO_EVENTS,)
+        self.events.options = labels
+        self.events.value = labels[0]
+        return events
 
     def show_sweep(self, speeds: np.ndarray, names: list[str], means: dict[str, np.ndarray]) -> None:
         if self.sweep_plot is not None:

@@ -361,7 +361,7 @@ def test_loss_of_contact_is_highlighted(tab):
                    "the class E run at 150 km/h")
     forces = run.result.contact_forces[0]
     assert forces.min() <= 0
-    page.get_by_text("LOSS OF CONTACT").wait_for()
+    page.get_by_text("total tyre force ≤ 0, wheel shown red").wait_for()      # the readout says LOSS OF CONTACT
     # the contact plot: a zero line and a shaded band exactly where a wheel has lost contact
     wait_for(lambda: session.panels._run is run, what="the plots of the class E run")
     time_s, *series, zero, band, _ = session.panels.contact_plot.data
@@ -411,6 +411,21 @@ def test_loss_of_contact_is_highlighted(tab):
     wait_for(lambda: session.panels._run is run, what="the plots of the unilateral run")
     time_s, *_, band, _ = session.panels.contact_plot.data
     np.testing.assert_array_equal(band, off[np.searchsorted(run.result.time, time_s)].any(axis=1).astype(float))
+    # the Loss of contact list: every flight of every axle (the engine's lift-off intervals), in time order;
+    # choosing one in the page goes there, paused, with that wheel drawn lifted
+    from engine.simulate import lift_off_intervals
+    from explorer.panels import MAX_EVENTS, event_label
+
+    flights = sorted(({"axle": i + 1, **e} for i, axle in enumerate(lift_off_intervals(run.result)) for e in axle),
+                     key=lambda e: (e["t_start"], e["axle"]))
+    assert tuple(session.panels.events.options) == tuple(event_label(e) for e in flights[:MAX_EVENTS])
+    chosen = flights[min(2, len(flights) - 1)]
+    choose(page, "Loss of contact", event_label(chosen))
+    wait_for(lambda: not session.playback.playing and session.playback.t == chosen["t_start"],
+             what="the playback at the chosen lift-off")
+    k = int(np.argmin(np.abs(run.result.time - chosen["t_start"])))
+    wait_for(lambda: session.view.step == k, what="the scene at the lift-off")
+    assert session.view.lost[chosen["axle"] - 1]
     choose(page, "Tyre contact", "bilateral")
     wait_run(session, lambda s: s.contact == "bilateral", "the bilateral run again")
 
