@@ -581,3 +581,30 @@ def test_history_plots_show_the_crossing_and_the_approach_on_request(tab):
     page.get_by_label("Show approach").uncheck()
     wait_for(lambda: first() > 0.0, what="the plots to leave the approach out again")
     assert session.playback.start == first()
+
+
+def test_a_click_on_an_axle_in_the_legend_hides_and_shows_its_force(tab):
+    """Per-axle toggles: clicking an axle in the contact plot's legend hides its force line, clicking
+    again shows it (uPlot's legend, in the real page)."""
+    from PIL import Image
+
+    from explorer.panels import SERIES_COLOURS
+
+    page, session = tab
+    plot = page.locator(".uplot", has_text="Contact force per axle")
+    canvas = plot.locator("canvas")
+    canvas.scroll_into_view_if_needed()
+    red, green, blue = (int(SERIES_COLOURS[0][k:k + 2], 16) for k in (1, 3, 5))     # axle 1's colour
+
+    def axle_1_pixels() -> int:
+        pixels = np.asarray(Image.open(io.BytesIO(canvas.screenshot())).convert("RGB")).astype(int)
+        close = (np.abs(pixels[..., 0] - red) < 25) & (np.abs(pixels[..., 1] - green) < 25) \
+            & (np.abs(pixels[..., 2] - blue) < 25)
+        return int(close.sum())
+
+    wait_for(lambda: axle_1_pixels() > 50, what="axle 1's force drawn")
+    item = plot.locator(".u-legend .u-series").filter(has_text="axle 1")
+    item.click()
+    wait_for(lambda: axle_1_pixels() == 0, what="axle 1's force hidden")
+    item.click()
+    wait_for(lambda: axle_1_pixels() > 50, what="axle 1's force shown again")
