@@ -205,6 +205,7 @@ class Panels:
         with gui.add_folder("Scenario"):
             self.speed = gui.add_slider("Speed [km/h]", min=ss.SPEED_KMH[0], max=ss.SPEED_KMH[1], step=1.0,
                                         initial_value=defaults.speed_kmh)
+            self.speed.precision = 2      # km/h: a critical speed of the paper's grid (87.48) is shown as it is
             self.road = gui.add_dropdown("Roughness", ss.ROADS, initial_value=defaults.road,
                                          hint="ISO 8608 class (random profile), smooth, or a (1-cos) bump at x = 3 m")
             self.bump = gui.add_slider("Bump height [cm]", min=ss.BUMP_HEIGHT_M[0] * 100,

@@ -41,16 +41,24 @@ NO_PRESET = "—"
 
 def _lecture_presets() -> dict[str, dict]:
     """The Lecture preset list: name → the scenario fields it sets (the rest — modes, contact — stay the
-    session's). The paper's cases: both bridges × both trucks × classes A and B at
-    :data:`LECTURE_SPEED_KMH`, seed 1, profile 0; and two teaching cases on the simply supported span:
+    session's). The paper's cases: both bridges × both trucks × classes A and B, each at
+    :data:`LECTURE_SPEED_KMH` and at its critical speed (the speed of the highest mean of its main factor
+    over 100 profiles of the paper's grid, computed once and shipped: :mod:`explorer.lecture_speeds`),
+    seed 1, profile 0; and two teaching cases on the simply supported span:
     the moving force on a smooth road and the sprung mass over the 5 cm bump, both at 80 km/h."""
-    bridges = {"simply supported 15 m": (15.0,), "2×15 m": (15.0, 15.0)}
+    from .lecture_speeds import critical_speed
+
+    bridges = {"simply supported 15 m": ("simply-supported-15", (15.0,)), "2×15 m": ("continuous-2x15", (15.0, 15.0))}
     out = {}
-    for bridge, spans in bridges.items():
+    for bridge, (preset, spans) in bridges.items():
         for vehicle in ("2-axle", "5-axle"):
             for road in ("A", "B"):
+                case = dict(spans=spans, vehicle=vehicle, road=road)
                 out[f"Paper: {bridge}, {vehicle}, class {road}, {LECTURE_SPEED_KMH:g} km/h"] = dict(
-                    spans=spans, vehicle=vehicle, road=road, speed_kmh=LECTURE_SPEED_KMH)
+                    case, speed_kmh=LECTURE_SPEED_KMH)
+                critical = critical_speed(preset, vehicle, road)
+                out[f"Paper: {bridge}, {vehicle}, class {road}, critical {critical.speed_kmh:g} km/h"] = dict(
+                    case, speed_kmh=critical.speed_kmh)
     out["Teaching: moving force, smooth road, 80 km/h"] = dict(spans=(15.0,), vehicle="moving-force",
                                                                  road="smooth", speed_kmh=80.0)
     out["Teaching: sprung mass over a 5 cm bump, 80 km/h"] = dict(spans=(15.0,), vehicle="sprung-mass",

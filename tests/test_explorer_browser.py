@@ -924,6 +924,7 @@ def test_every_run_shown_adds_its_main_factor_at_its_speed_to_the_speed_curve(br
 
 
 @pytest.mark.parametrize("name", ["Paper: simply supported 15 m, 5-axle, class A, 80 km/h",
+                                  "Paper: 2×15 m, 2-axle, class B, critical 86.4 km/h",
                                   "Teaching: sprung mass over a 5 cm bump, 80 km/h"])
 def test_a_lecture_preset_chosen_in_the_page_sets_exactly_its_case_and_runs_it(browser, app, name):
     """Choosing a Lecture preset in the page sets the session's settings to exactly that case (modes and
@@ -946,15 +947,20 @@ def test_a_lecture_preset_chosen_in_the_page_sets_exactly_its_case_and_runs_it(b
         reference = run_scenario(sc)
         np.testing.assert_array_equal(run.result.moments, reference.result.moments)
         p = session.panels
+        layout = next(k for k, v in ss.LAYOUTS.items() if v == sc.bridge.name)
         assert (p.vehicle.value, p.road.value, p.speed.value, p.layout.value) == (
-            expected.vehicle, expected.road, expected.speed_kmh, "simply supported 15 m")
-        wait_for(lambda: f"{sc.vehicle.name} on {sc.bridge.name} at 80 km/h" in readout(page), what="its readout")
+            expected.vehicle, expected.road, expected.speed_kmh, layout)
+        shown = f"{sc.vehicle.name} on {sc.bridge.name} at {sc.speed_kmh:.0f} km/h"
+        wait_for(lambda: shown in readout(page), what="its readout")
+        if expected.speed_kmh != round(expected.speed_kmh):     # a critical speed: the field shows its decimals
+            page.wait_for_function("v => [...document.querySelectorAll('input')].some(i => i.value === v)",
+                                   arg=f"{expected.speed_kmh:g}")
         wait_for(session.settled, what="the session to settle")
         assert session.run_settings == expected          # nothing else ran after it
         assert p.preset.value == name
         slider(page, 0).focus()
         page.keyboard.press("ArrowRight")                 # a control moved: the case is no longer the preset
-        wait_run(session, lambda s: s.speed_kmh == 81.0, "the run at 81 km/h")
+        wait_run(session, lambda s: s.speed_kmh > expected.speed_kmh, "the run one step faster")
         wait_for(lambda: p.preset.value == ss.NO_PRESET, what="the preset list to show none")
     finally:
         context.close()
