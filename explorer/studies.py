@@ -317,8 +317,9 @@ def cmd_study(args: argparse.Namespace) -> int:
     announce_long(*estimate, threshold=30.0)
     store = UnitStore(out / UNITS_FOLDER)
     try:
+        progress = study_figures.LoadWhileComputing(None if args.quiet else ProgressBar())
         study = run_study(spec, workers=workers, scheduler=client, store=store, resume=args.resume,
-                          progress=None if args.quiet else ProgressBar())
+                          progress=progress)
         _report_corrupt(store)
         figures, note = None, study_figures.MISSING_NOTE
         if study_figures.have_matplotlib():

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import shutil
 import tempfile
+import threading
 from pathlib import Path
 
 from engine.study_spec import StudyResult
@@ -32,6 +33,40 @@ def have_matplotlib() -> bool:
     except ImportError:
         return False
     return True
+
+
+class LoadWhileComputing:
+    """A study's progress callback that, once the first unit has finished (the workers are running by
+    then, and forked from a process with one thread), imports matplotlib in a background thread of
+    this otherwise idle process, so that drawing the figures at the end does not wait for the import
+    (about 0.6 s). Passes every call on to ``bar`` (the progress protocol of
+    :func:`engine.study_exec.execute`), if given."""
+
+    def __init__(self, bar=None) -> None:
+        self.bar = bar
+        self.loader: threading.Thread | None = None
+
+    def start(self, units, done) -> None:
+        if hasattr(self.bar, "start"):
+            self.bar.start(units, done)
+
+    def __call__(self, unit, n_done: int, n_total: int) -> None:
+        if self.loader is None and have_matplotlib():
+            self.loader = threading.Thread(target=_import_pyplot, name="load-matplotlib", daemon=True)
+            self.loader.start()
+        if self.bar is not None:
+            self.bar(unit, n_done, n_total)
+
+    def close(self) -> None:
+        if hasattr(self.bar, "close"):
+            self.bar.close()
+
+
+def _import_pyplot() -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot  # noqa: F401
 
 
 def _save(fig, path: Path) -> None:
