@@ -2,12 +2,10 @@
 
 Every unit is computed by the function it is given (:func:`engine.study.run_unit`, passed in so that
 this module does not import the study) on the same inputs wherever it runs,
-so the results do not depend on where or in which order units run. Local workers run with
-single-threaded BLAS: where the platform can ``fork``, this process runs no other thread and its
-BLAS is already single-threaded (``OPENBLAS_NUM_THREADS`` etc. set, and to 1, as the command line
-does for itself) they are forked, sharing the imported engine and its loaded kernel (about 1.4 s faster to start
-than fresh interpreters); otherwise they are started with ``spawn`` and those variables set to
-1. Dask's nanny starts its workers with the same settings by default. Units are handed out most expensive first (low speeds), which
+so the results do not depend on where or in which order units run. Local workers are
+started with the ``spawn`` method and single-threaded BLAS (``OPENBLAS_NUM_THREADS`` etc.
+set to 1, as the command line does for itself); Dask's nanny starts its workers with the
+same settings by default. Units are handed out most expensive first (low speeds), which
 balances the workers.
 
 Ctrl-C (``KeyboardInterrupt``) stops cleanly: local workers ignore SIGINT and are
@@ -22,7 +20,6 @@ import multiprocessing
 import os
 import re
 import signal
-import threading
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Callable
 
@@ -171,17 +168,6 @@ def execute(units, run: Callable, *, workers: int = 1, scheduler=None, store=Non
 # ---------------------------------------------------------------------------
 def _worker_init() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C and terminates workers
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # a forked worker must not inherit a handler of the parent's
-
-
-def _start_method() -> str:
-    """``"fork"`` where available, when this process runs a single thread (forking copies no lock that another
-    thread holds) and its BLAS is single-threaded (so forked workers are too); else ``"spawn"`` (fresh
-    interpreters, which get single-threaded BLAS from the environment)."""
-    settings = [os.environ[name] for name in BLAS_THREAD_VARIABLES if name in os.environ]
-    single_blas = bool(settings) and all(value == "1" for value in settings)
-    safe = single_blas and threading.active_count() == 1
-    return "fork" if safe and "fork" in multiprocessing.get_all_start_methods() else "spawn"
 
 
 @contextlib.contextmanager
@@ -199,8 +185,8 @@ def _single_threaded_blas():
 
 
 def _run_local_pool(run: Callable, units, todo: list[int], workers: int, finished: Callable) -> None:
-    context = multiprocessing.get_context(_start_method())
-    with _single_threaded_blas():  # inherited by spawned workers before they import numpy
+    context = multiprocessing.get_context("spawn")
+    with _single_threaded_blas():  # inherited by the spawned workers before they import numpy
         pool = ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_worker_init)
         futures = {pool.submit(run, units[i]): i for i in todo}
     try:

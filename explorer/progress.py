@@ -17,7 +17,6 @@ class ProgressBar:
     def start(self, units, done: list[bool]) -> None:
         from tqdm import tqdm
 
-        tqdm.monitor_interval = 0      # no monitor thread: with one thread the study may fork its workers
         self.total_sims = sum(u.n_simulations for u in units)
         self.total_cost = sum(u.cost for u in units) or 1.0
         self.cost_done = sum(u.cost for u, d in zip(units, done) if d)

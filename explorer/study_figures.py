@@ -37,8 +37,7 @@ def have_matplotlib() -> bool:
 
 class LoadWhileComputing:
     """A study's progress callback that, once the first unit has finished (the workers are running by
-    then, and forked from a process with one thread), imports matplotlib in a background thread of
-    this otherwise idle process, so that drawing the figures at the end does not wait for the import
+    then), imports matplotlib in a background thread of this otherwise idle process, so that drawing the figures at the end does not wait for the import
     (about 0.6 s). Passes every call on to ``bar`` (the progress protocol of
     :func:`engine.study_exec.execute`), if given."""
 

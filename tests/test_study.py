@@ -210,38 +210,3 @@ def test_bad_sweep_arguments_are_input_errors(kwargs, message, tmp_path):
         sweep(**args)
     assert not (tmp_path / "store").exists()
 
-
-def test_workers_are_forked_only_from_a_single_threaded_process_with_single_threaded_blas(monkeypatch):
-    """Forking copies every lock another thread may hold, and a multi-threaded BLAS into every worker:
-    local workers are forked only when neither can happen, spawned otherwise."""
-    import threading
-
-    from engine import study_exec
-
-    for name in study_exec.BLAS_THREAD_VARIABLES:
-        monkeypatch.setenv(name, "1")
-    monkeypatch.setattr(threading, "active_count", lambda: 1)
-    assert study_exec._start_method() == "fork"
-    monkeypatch.setenv("OPENBLAS_NUM_THREADS", "4")
-    assert study_exec._start_method() == "spawn"
-    for name in study_exec.BLAS_THREAD_VARIABLES:
-        monkeypatch.delenv(name)
-    assert study_exec._start_method() == "spawn"            # unknown: the BLAS may use every core
-    monkeypatch.setenv("OPENBLAS_NUM_THREADS", "1")
-    assert study_exec._start_method() == "fork"
-    monkeypatch.setattr(threading, "active_count", lambda: 2)
-    assert study_exec._start_method() == "spawn"
-
-
-@pytest.mark.parametrize("method", ["fork", "spawn"])
-def test_forked_and_spawned_workers_give_the_numbers_of_this_process(monkeypatch, method):
-    from engine import study_exec
-    from engine.study import execute_units, sweep_units
-
-    units = sweep_units(load_bridge("simply-supported-15"), load_vehicle("2-axle"), "A", [40.0, 70.0, 100.0],
-                        n_profiles=2, seed=5, approach=3.0)
-    here = execute_units(units, workers=1)
-    monkeypatch.setattr(study_exec, "_start_method", lambda: method)
-    pooled = execute_units(units, workers=2)
-    for a, b in zip(here, pooled):
-        assert a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)
