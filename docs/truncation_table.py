@@ -33,7 +33,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--profiles", type=int, default=100)
     args = parser.parse_args()
-    print(f"| bridge | truck | modes kept by auto | largest difference, auto | 3 modes | 24 modes | worst case (auto) |")
+    print("| bridge | truck | modes kept by auto | largest difference, auto | 3 modes | 24 modes | worst case (auto) |")
     print("|---|---|---:|---:|---:|---:|---|")
     for bridge, vehicle in PAIRS:
         model = build_bridge_model(load_bridge(bridge))
@@ -45,11 +45,11 @@ def main() -> None:
                 speed = kmh / 3.6
                 road = iso8608_profiles(roughness, *path_extent(model.length, veh, speed, 100.0, 0.002),
                                         n_profiles=args.profiles, seed=1)
-                reference = factor_values(model, *moment_envelope(model, veh, speed, road, 100.0, wilson(), "all"),
-                                          static)
+                every = moment_envelope(model, veh, speed, road, 100.0, wilson(), "all")
+                reference = factor_values(model, every.moment_max, every.moment_min, static)
                 for cut in CUT_OFFS:
-                    values = factor_values(model, *moment_envelope(model, veh, speed, road, 100.0, wilson(), cut),
-                                           static)
+                    kept = moment_envelope(model, veh, speed, road, 100.0, wilson(), cut)
+                    values = factor_values(model, kept.moment_max, kept.moment_min, static)
                     for name, ref in reference.items():
                         difference = float(np.max(np.abs(values[name] - ref)))
                         if difference > worst[cut][0]:

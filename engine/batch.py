@@ -1,6 +1,7 @@
 """The study path: amplification factors of many profiles at one speed, and nothing else.
 
-A sweep needs, per crossing, only the extremes over time of the total moment at every node:
+A sweep needs, per crossing, only the extremes over time of the total moment at every node (and of
+the shear force at the nodes next to the supports, for the shear factors):
 :func:`engine.simulate.moment_envelope` (bilateral tyres: the approach as its exact linear map,
 only the deck marched) or :func:`engine.simulate.simulate_envelope` (unilateral tyres, which may
 lift off on the approach too). :func:`speed_factors` adds what stays the same over a sweep —
@@ -21,13 +22,15 @@ from functools import lru_cache
 import numpy as np
 
 from .errors import check_finite_result
-from .factors import factor_values
+from .factors import factor_values, shear_sections
 from .iso8608 import gd_draws
 from .march import profile_columns
 from .reuse import shared_model, shared_static_envelope
 from .road import RoadProfile, iso8608_profiles
 from .scenario import RoadSpec, Scenario
 from .simulate import moment_envelope, path_extent, simulate_envelope
+
+SHEAR_PREFIX = "shear_"   # a work unit's shear factors: "shear_V0R", … (the name after it as in engine.factors.shear_sections)
 
 
 @lru_cache(maxsize=8)   # the roads of a whole study (about 50 MB each for 100 profiles)
@@ -41,7 +44,8 @@ def _road(roughness: str, seed: int, n_profiles: int, x_start: float,
 def speed_factors(scenario: Scenario, n_profiles: int) -> dict[str, np.ndarray]:
     """Factors of profiles ``0 .. n_profiles - 1`` of ``scenario``'s random road (ISO 8608 class and seed).
 
-    Returns factor name → (n_profiles,) (dimensionless) in report order, plus
+    Returns factor name → (n_profiles,) (dimensionless) in report order, then the shear factors next
+    to the supports (``"shear_V0R"``, …: largest total |V| / largest static |V| at the node), plus
     ``"max_sagging_x"`` / ``"max_hogging_x"`` (m): where the largest total sagging / hogging
     moment of each crossing occurred. Same numbers as :func:`engine.scenario.run_scenario`
     with ``n_profiles`` profiles, to round-off.
@@ -51,13 +55,18 @@ def speed_factors(scenario: Scenario, n_profiles: int) -> dict[str, np.ndarray]:
     scheme = s.make_integrator()
     road, columns = _road(s.road.roughness, s.road.seed, n_profiles,
                           *path_extent(model.length, s.vehicle, s.top_speed, s.approach, s.dt))
+    nodes = _shear_nodes(model)
     if s.contact == "bilateral" and s.acceleration == 0.0:       # the approach as its linear map
-        m_max, m_min = moment_envelope(model, s.vehicle, s.speed, road, s.approach, scheme, s.modes, columns)
-    else:
-        envelope = simulate_envelope(model, s.vehicle, s.speed, road, s.approach, scheme, s.modes, s.contact,
-                                     deflections=False, heights=columns, acceleration=s.acceleration)
-        m_max, m_min = envelope.moment_max, envelope.moment_min
-    return _row(s, m_max, m_min)
+        e = moment_envelope(model, s.vehicle, s.speed, road, s.approach, scheme, s.modes, columns, shear_nodes=nodes)
+        return _row(s, e.moment_max, e.moment_min, e.shear_max, e.shear_min)
+    envelope = simulate_envelope(model, s.vehicle, s.speed, road, s.approach, scheme, s.modes, s.contact,
+                                 deflections=False, heights=columns, acceleration=s.acceleration, shears=True)
+    return _row(s, envelope.moment_max, envelope.moment_min, envelope.shear_max[:, nodes], envelope.shear_min[:, nodes])
+
+
+def _shear_nodes(model) -> np.ndarray:
+    """The nodes next to the supports (:func:`engine.factors.shear_sections`), in its order."""
+    return np.array(list(shear_sections(model).values()), dtype=np.int64)
 
 
 @dataclass(frozen=True)
@@ -118,21 +127,30 @@ def class_factors(scenario: Scenario, classes: tuple[str, ...], n_profiles: int)
     model = shared_model(s.bridge)
     shared = shared_roads(tuple(classes), s.road.seed, n_profiles,
                           *path_extent(model.length, s.vehicle, s.speed, s.approach, s.dt))
-    m_max, m_min, scaled_max, scaled_min = moment_envelope(model, s.vehicle, s.speed, shared.road, s.approach,
-                                                           s.make_integrator(), s.modes, shared.columns,
-                                                           shared.scales)
-    extremes = {shared.reference: (m_max[:n_profiles], m_min[:n_profiles])}
+    e = moment_envelope(model, s.vehicle, s.speed, shared.road, s.approach, s.make_integrator(), s.modes,
+                        shared.columns, shared.scales, _shear_nodes(model))
+    reference = (e.moment_max, e.moment_min, e.shear_max, e.shear_min)
+    extremes = {shared.reference: tuple(a[:n_profiles] for a in reference)}
     for c, name in enumerate(shared.others):
-        extremes[name] = (scaled_max[c], scaled_min[c])
+        extremes[name] = (e.scaled_max[c], e.scaled_min[c], e.scaled_shear_max[c], e.scaled_shear_min[c])
     for lane, (name, k) in enumerate(shared.extra, start=n_profiles):
-        extremes[name][0][k], extremes[name][1][k] = m_max[lane], m_min[lane]
+        for scaled, lanes in zip(extremes[name], reference):
+            scaled[k] = lanes[lane]
     return {name: _row(s, *extremes[name]) for name in classes}
 
 
-def _row(scenario: Scenario, m_max: np.ndarray, m_min: np.ndarray) -> dict[str, np.ndarray]:
-    """Factors and the locations of the largest total moments from the extremes (n_p, n_nodes), N·m."""
+def _row(scenario: Scenario, m_max: np.ndarray, m_min: np.ndarray, v_max: np.ndarray,
+         v_min: np.ndarray) -> dict[str, np.ndarray]:
+    """Factors, the locations of the largest total moments (from the moment extremes (n_p, n_nodes), N·m)
+    and the shear factors next to the supports (from the shear extremes (n_p, n_shear), N, at
+    :func:`_shear_nodes`): ``shear_<name>`` = largest total |V| / largest static |V| there, as
+    :class:`engine.factors.ShearResult`'s factor."""
     model = shared_model(scenario.bridge)
-    row = factor_values(model, m_max, m_min, shared_static_envelope(scenario.bridge, scenario.vehicle))
+    static = shared_static_envelope(scenario.bridge, scenario.vehicle)
+    row = factor_values(model, m_max, m_min, static)
+    for j, (name, node) in enumerate(shear_sections(model).items()):
+        static_shear = max(float(static.shear_max[node]), float(-static.shear_min[node]))
+        row[SHEAR_PREFIX + name] = np.maximum(v_max[:, j], -v_min[:, j]) / static_shear
     check_finite_result("factors", *row.values())
     row["max_sagging_x"] = model.x_nodes[np.argmax(m_max, axis=1)]
     row["max_hogging_x"] = model.x_nodes[np.argmin(m_min, axis=1)]

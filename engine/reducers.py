@@ -209,14 +209,21 @@ class MomentEnvelope:
     bilateral contact makes the response affine in the road, so the total moment of road
     ``s·r_p`` is ``M_0 + s (M_p − M_0)`` with ``M_0`` that of a smooth road, which must be the
     march's last profile. Their extremes are ``scaled_max``/``scaled_min`` (n_scaled, n_ref, n_nodes).
+
+    ``shear_nodes`` (node indices), optional, also keeps the largest and smallest total shear force
+    (N, :attr:`engine.bridge.BridgeModel.shear_matrix`'s sign) at those nodes only — the sections next
+    to the supports need a few of them, not all: ``shear_max``/``shear_min`` (n_p, n_shear) and, with
+    ``scales``, ``scaled_shear_max``/``scaled_shear_min`` (n_scaled, n_ref, n_shear).
     """
 
     histories = False
 
-    def __init__(self, deflections: bool = False, contact: bool = False, scales: np.ndarray | None = None) -> None:
+    def __init__(self, deflections: bool = False, contact: bool = False, scales: np.ndarray | None = None,
+                 shear_nodes: np.ndarray | None = None) -> None:
         self.deflections = deflections
         self.contact = contact
         self.scales = np.zeros((0, 0)) if scales is None else np.ascontiguousarray(scales, dtype=float)
+        self.shear_nodes = np.zeros(0, dtype=np.int64) if shear_nodes is None else np.asarray(shear_nodes, dtype=np.int64)
 
     def start(self, c: Crossing, state, t0: int) -> None:
         n_p, n_nodes = state.contact.shape[1], c.basis.model.n_nodes
@@ -232,14 +239,26 @@ class MomentEnvelope:
             raise ValueError("MomentEnvelope: scaled roads need the smooth road as the march's last profile")
         self._scaled_high = np.zeros((n_scaled, n_nodes, n_ref))
         self._scaled_low = np.zeros((n_scaled, n_nodes, n_ref))
+        n_shear = len(self.shear_nodes)
+        self._shear_high, self._shear_low = np.zeros((n_shear, n_p)), np.zeros((n_shear, n_p))
+        self._scaled_shear_high = np.zeros((n_scaled, n_shear, n_ref))
+        self._scaled_shear_low = np.zeros((n_scaled, n_shear, n_ref))
         b = c.basis
-        if b.complete:            # no residual: empty tables, never read
-            none = Residual.__new__(Residual)
-            none.table, none.coef = np.zeros((0, n_nodes)), np.zeros(19)
-            none.state, none.lines = np.zeros((3, n_nodes, n_p)), np.zeros((len(c.tables.P), n_nodes))
-            self.residual = (none, none)
-        else:
-            self.residual = (Residual(c, b.residual_moments, state, t0), Residual(c, b.residual_deflections, state, t0))
+        self._shear_modes = np.ascontiguousarray(b.shear_modes[self.shear_nodes])
+        shear_table = np.ascontiguousarray(b.residual_shears[:, self.shear_nodes]) if not b.complete else None
+        self.residual = (self._residual(c, b.residual_moments, state, t0),
+                         self._residual(c, b.residual_deflections, state, t0),
+                         self._residual(c, shear_table, state, t0))
+
+    def _residual(self, c: Crossing, table: np.ndarray | None, state, t0: int) -> Residual:
+        """The residual of one quantity (``table`` (2·n_nodes, n_out)); without residual modes empty tables, never read."""
+        if not c.basis.complete:
+            return Residual(c, table, state, t0)
+        n_out = c.basis.model.n_nodes
+        none = Residual.__new__(Residual)
+        none.table, none.coef = np.zeros((0, n_out)), np.zeros(19)
+        none.state, none.lines = np.zeros((3, n_out, state.contact.shape[1])), np.zeros((len(c.tables.P), n_out))
+        return none
 
     def add(self, row: int, n: int, out) -> None:
         b = self.c.basis
@@ -248,14 +267,18 @@ class MomentEnvelope:
         k = max(0, min(n, self.c.first_coupled + 1 - row))                  # rows before it: the bridge is at rest
         if k == n:
             return
-        quantities = [(b.moment_modes, self._high, self._low, self.residual[0], self.scales)]
+        quantities = [(b.moment_modes, self._high, self._low, self.residual[0], self.scales, self._scaled_high,
+                       self._scaled_low)]
         if self.deflections:
             quantities.append((b.deflection_modes, self._deflection_high, self._deflection_low, self.residual[1],
-                               np.zeros((0, 0))))
-        for modes, high, low, residual, scales in quantities:
+                               np.zeros((0, 0)), self._scaled_high, self._scaled_low))
+        if len(self.shear_nodes):
+            quantities.append((self._shear_modes, self._shear_high, self._shear_low, self.residual[2], self.scales,
+                               self._scaled_shear_high, self._scaled_shear_low))
+        for modes, high, low, residual, scales, scaled_high, scaled_low in quantities:
             _envelope_block(out.eta, k, n, modes, not b.complete, out.elements, out.shapes, residual.table,
                             out.theta_forces, out.start_loads, residual.coef, residual.state, residual.lines,
-                            high, low, self._value, scales, self._scaled_high, self._scaled_low)
+                            high, low, self._value, scales, scaled_high, scaled_low)
 
     @property
     def moment_max(self) -> np.ndarray:
@@ -272,6 +295,22 @@ class MomentEnvelope:
     @property
     def contact_min(self) -> np.ndarray:
         return self._contact_low.T
+
+    @property
+    def shear_max(self) -> np.ndarray:
+        return self._shear_high.T
+
+    @property
+    def shear_min(self) -> np.ndarray:
+        return self._shear_low.T
+
+    @property
+    def scaled_shear_max(self) -> np.ndarray:
+        return self._scaled_shear_high.transpose(0, 2, 1)
+
+    @property
+    def scaled_shear_min(self) -> np.ndarray:
+        return self._scaled_shear_low.transpose(0, 2, 1)
 
     @property
     def scaled_max(self) -> np.ndarray:

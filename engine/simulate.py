@@ -221,45 +221,51 @@ class Envelope:
 def simulate_envelope(model: BridgeModel, vehicle: Vehicle, speed: float, road: RoadProfile,
                       approach: float = 100.0, integrator: Integrator | None = None, modes: str | int = "auto",
                       contact: str = "bilateral", deflections: bool = True,
-                      heights: tuple[np.ndarray, np.ndarray] | None = None, acceleration: float = 0.0) -> Envelope:
+                      heights: tuple[np.ndarray, np.ndarray] | None = None, acceleration: float = 0.0,
+                      shears: bool = False) -> Envelope:
     """Like :func:`simulate` but reduce on the fly to an :class:`Envelope` (no histories kept).
 
     Memory stays bounded whatever the number of profiles and steps; use it for batches.
     ``deflections`` False leaves ``deflection_min`` zero (faster); ``heights``: the road's heights
-    and slopes as (n_samples, n_p) C arrays, if already made.
+    and slopes as (n_samples, n_p) C arrays, if already made; ``shears`` True also keeps the shear
+    extremes at every node (``shear_max``/``shear_min``; slower).
     """
     integrator = integrator or wilson()
     c = _checked_crossing(model, vehicle, speed, road, approach, integrator, modes, contact, acceleration)
-    reducer = MomentEnvelope(deflections=deflections, contact=True)
+    reducer = MomentEnvelope(deflections=deflections, contact=True,
+                             shear_nodes=np.arange(model.n_nodes) if shears else None)
     march(c, reducer, contact, heights=heights)
     envelope = Envelope(reducer.moment_max.copy(), reducer.moment_min.copy(), reducer.deflection_min.copy(),
-                        reducer.contact_min.copy())
+                        reducer.contact_min.copy(), reducer.shear_max.copy() if shears else None,
+                        reducer.shear_min.copy() if shears else None)
     check_finite_result("run", envelope.moment_max, envelope.moment_min, envelope.deflection_min,
-                        envelope.contact_min)
+                        envelope.contact_min, reducer.shear_max, reducer.shear_min)
     return envelope
 
 
 def moment_envelope(model: BridgeModel, vehicle: Vehicle, speed: float, road: RoadProfile, approach: float,
                     integrator: Integrator, modes: str | int = "auto",
                     heights: tuple[np.ndarray, np.ndarray] | None = None,
-                    scales: np.ndarray | None = None) -> tuple[np.ndarray, ...]:
-    """Largest and smallest total moment (N·m, sagging positive) at every node, (n_p, n_nodes) each.
+                    scales: np.ndarray | None = None, shear_nodes: np.ndarray | None = None) -> MomentEnvelope:
+    """The extremes over the crossing that the factors need, as a :class:`engine.reducers.MomentEnvelope`:
+    ``moment_max``/``moment_min``, the largest and smallest total moment (N·m, sagging positive) at every
+    node, (n_p, n_nodes) each.
 
     The factors-only path of studies (bilateral contact): the approach is not stepped — the vehicle's
     state at the bridge entrance is its exact linear map of the road (:func:`engine.approach.entry_state`),
     the same recurrence summed in closed form — so only the deck is marched. Equal to the extremes
     of :func:`simulate`'s moments to round-off. With ``scales`` (n_scaled, n_ref) (the road's last
-    profile smooth) also the extremes of the scaled roads, (n_scaled, n_ref, n_nodes) each
-    (:class:`engine.reducers.MomentEnvelope`).
+    profile smooth) also the extremes of the scaled roads, ``scaled_max``/``scaled_min``
+    (n_scaled, n_ref, n_nodes); with ``shear_nodes`` the shear extremes (N) at those nodes,
+    ``shear_max``/``shear_min`` (n_p, n_shear) and ``scaled_shear_max``/``scaled_shear_min``.
     """
     c = _checked_crossing(model, vehicle, speed, road, approach, integrator, modes, "bilateral")
     entry = entry_state(c.tables, speed, road, c.X[:c.first_coupled + 1], heights)
-    reducer = MomentEnvelope(scales=scales)
+    reducer = MomentEnvelope(scales=scales, shear_nodes=shear_nodes)
     march(c, reducer, "bilateral", entry=entry, heights=heights)
-    check_finite_result("run", reducer.moment_max, reducer.moment_min, reducer.scaled_max, reducer.scaled_min)
-    if scales is None:
-        return reducer.moment_max.copy(), reducer.moment_min.copy()
-    return reducer.moment_max.copy(), reducer.moment_min.copy(), reducer.scaled_max.copy(), reducer.scaled_min.copy()
+    check_finite_result("run", reducer.moment_max, reducer.moment_min, reducer.scaled_max, reducer.scaled_min,
+                        reducer.shear_max, reducer.shear_min, reducer.scaled_shear_max, reducer.scaled_shear_min)
+    return reducer
 
 
 def lift_off_intervals(result: RunResult, profile: int = 0, lost: np.ndarray | None = None) -> list[list[dict]]:

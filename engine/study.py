@@ -33,7 +33,7 @@ from typing import Callable
 
 import numpy as np
 
-from .batch import class_factors
+from .batch import SHEAR_PREFIX, class_factors
 from .bridge import Bridge
 from .errors import InputError, check_finite_result
 from .integrators import WILSON_THETA
@@ -45,6 +45,8 @@ from .vehicle import Vehicle
 
 STD_DDOF = 1  # standard deviations over profiles are sample standard deviations (n - 1)
 LOCATION_KEYS = ("max_sagging_x", "max_hogging_x")  # per-unit arrays that are not factors
+UNIT_RESULTS = "factors, shear factors, locations"  # what a unit holds: part of its settings, so that a store
+#                                                    written before the shear factors is recomputed, not misread
 
 
 @dataclass(frozen=True)
@@ -73,6 +75,9 @@ class SweepResult:
     n_profiles : number of profiles (indices ``0 .. n_profiles - 1``).
     speeds_kmh : (n_speeds,) speeds in km/h.
     values : factor name → (n_speeds, n_profiles) factor (dimensionless), in report order.
+    shear : shear section name (``"V0R"``, ``"V1L"``, …: the node right of support 0, left of support 1, …;
+        :func:`engine.factors.shear_sections`) → (n_speeds, n_profiles) shear amplification factor, the
+        largest total |V| over the crossing / the largest static |V| there (dimensionless).
     max_sagging_x, max_hogging_x : (n_speeds, n_profiles) x (m from the bridge's left end) of the
         largest total sagging / hogging moment of each crossing.
     elapsed_s : wall time of the whole sweep (s).
@@ -88,6 +93,7 @@ class SweepResult:
     values: dict[str, np.ndarray]
     max_sagging_x: np.ndarray
     max_hogging_x: np.ndarray
+    shear: dict[str, np.ndarray] = field(default_factory=dict)
     elapsed_s: float = 0.0
     meta: dict = field(default_factory=dict)
 
@@ -107,35 +113,44 @@ class SweepResult:
         return list(self.values)
 
     @property
+    def shear_names(self) -> list[str]:
+        """The shear sections next to the supports (keys of :attr:`shear`), left to right."""
+        return list(self.shear)
+
+    @property
     def n_simulations(self) -> int:
         """Number of crossings in the sweep (speeds × profiles)."""
         return len(self.speeds_kmh) * self.n_profiles
 
     def mean(self, name: str) -> np.ndarray:
-        """(n_speeds,) mean of factor ``name`` (or ``"max_sagging_x"``/``"max_hogging_x"``, m) over the profiles."""
-        return self._array(name).mean(axis=1)
+        """(n_speeds,) mean over the profiles of factor ``name``, of a shear factor (a name of :attr:`shear_names`)
+        or of ``"max_sagging_x"``/``"max_hogging_x"`` (m)."""
+        return self.array(name).mean(axis=1)
 
     def std(self, name: str) -> np.ndarray:
         """(n_speeds,) sample standard deviation (ddof = :data:`STD_DDOF`) over the profiles (0 for one profile)."""
         if self.n_profiles <= STD_DDOF:
             return np.zeros(len(self.speeds_kmh))
-        return self._array(name).std(axis=1, ddof=STD_DDOF)
+        return self.array(name).std(axis=1, ddof=STD_DDOF)
 
-    def _array(self, name: str) -> np.ndarray:
+    def array(self, name: str) -> np.ndarray:
+        """(n_speeds, n_profiles) values of factor ``name``, of a shear factor or of a location (m)."""
         if name in LOCATION_KEYS:
             return getattr(self, name)
+        if name in self.shear:
+            return self.shear[name]
         try:
             return self.values[name]
         except KeyError:
             raise InputError(f"factor: {name!r} is not a factor of this sweep "
-                             f"(choose from {', '.join(self.values)})") from None
+                             f"(choose from {', '.join([*self.values, *self.shear])})") from None
 
     def critical(self, name: str) -> Critical:
         """The speed of the highest mean of factor ``name`` (first one on ties)."""
         mean, std = self.mean(name), self.std(name)
         i = int(np.argmax(mean))
         return Critical(float(self.speeds_kmh[i]), i, float(mean[i]), float(std[i]),
-                        int(np.argmax(self.values[name][i])))
+                        int(np.argmax(self.array(name)[i])))
 
     def scenario(self, speed_kmh: float) -> Scenario:
         """The :class:`Scenario` of this sweep at ``speed_kmh`` (run profile k with ``first_profile=k``)."""
@@ -223,7 +238,7 @@ class WorkUnit:
         """Every input of the unit as a JSON-ready dict (what its results depend on)."""
         data = dataclasses.asdict(self.scenario)
         data["theta"] = data["theta"] if data["integrator"] == "wilson" else None
-        return dict(data, classes=list(self.classes), n_profiles=self.n_profiles)
+        return dict(data, classes=list(self.classes), n_profiles=self.n_profiles, results=UNIT_RESULTS)
 
     @property
     def digest(self) -> str:
@@ -328,15 +343,17 @@ def sweep(bridge: Bridge | str, vehicle: Vehicle | str, roughness: str, speeds_k
 
 def combine(scenario: Scenario, n_profiles: int, speeds_kmh, rows: list[dict[str, np.ndarray]]) -> SweepResult:
     """A :class:`SweepResult` of ``scenario`` (any of its speeds) from one row per speed of ``speeds_kmh`` (km/h):
-    factor name → (n_profiles,) plus ``max_sagging_x``/``max_hogging_x`` (:func:`class_row` of :func:`run_unit`)."""
-    names = [n for n in rows[0] if n not in LOCATION_KEYS]
+    factor name → (n_profiles,), the shear factors (``shear_<name>``) and ``max_sagging_x``/``max_hogging_x``
+    (:func:`class_row` of :func:`run_unit`)."""
+    names = [n for n in rows[0] if n not in LOCATION_KEYS and not n.startswith(SHEAR_PREFIX)]
     values = {n: np.stack([r[n] for r in rows]) for n in names}
-    check_finite_result("sweep", *values.values())
+    shear = {n.removeprefix(SHEAR_PREFIX): np.stack([r[n] for r in rows]) for n in rows[0] if n.startswith(SHEAR_PREFIX)}
+    check_finite_result("sweep", *values.values(), *shear.values())
     speeds = np.asarray(speeds_kmh, dtype=float)
     return SweepResult(scenario_at_first_speed=dataclasses.replace(scenario, speed=float(speeds[0]) * KMH),
                        n_profiles=n_profiles, speeds_kmh=speeds, values=values,
                        max_sagging_x=np.stack([r["max_sagging_x"] for r in rows]),
-                       max_hogging_x=np.stack([r["max_hogging_x"] for r in rows]))
+                       max_hogging_x=np.stack([r["max_hogging_x"] for r in rows]), shear=shear)
 
 
 def _combine_units(units: list[WorkUnit], rows: list[dict[str, np.ndarray]], roughness: str,

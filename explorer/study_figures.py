@@ -1,8 +1,9 @@
 """PNG figures of a study (matplotlib, from the optional ``plots`` extra).
 
 Per bridge: one figure per factor with its mean and its standard deviation over the
-profiles versus speed (one line per vehicle and road class), and one figure of the mean
-x location of the maximum total sagging and hogging moment versus speed.
+profiles versus speed (one line per vehicle and road class), one of the means of the shear
+factors next to the supports, and one of the mean x location of the maximum total sagging and
+hogging moment versus speed.
 """
 
 from __future__ import annotations
@@ -128,6 +129,24 @@ def _draw(study: StudyResult, folder: Path, name_shown: str) -> list[str]:
             _save(fig, path)
             plt.close(fig)
             written.append(f"{name_shown}/{path.name}")
+        shear_names = next(iter(sweeps.values())).shear_names
+        fig, axes = plt.subplots(len(shear_names), 1, figsize=(7.5, 2.2 * len(shear_names) + 0.6), sharex=True,
+                                 squeeze=False)
+        axes = axes[:, 0]
+        for (v, c), r in sweeps.items():
+            for ax, name in zip(axes, shear_names):
+                ax.plot(r.speeds_kmh, r.mean(name), linestyle=styles[c], color=colours[v], label=f"{v}, class {c}")
+        for ax, name in zip(axes, shear_names):
+            ax.set_ylabel(f"{name}: mean")
+            ax.grid(alpha=0.3)
+        axes[0].set_title(f"{bridge.name}: shear factors next to the supports over {spec.n_profiles} profiles")
+        axes[-1].set_xlabel("speed [km/h]")
+        axes[0].legend(fontsize=8)
+        fig.subplots_adjust(**_margins(fig))
+        path = folder / f"{bridge.name}_shear.png"
+        _save(fig, path)
+        plt.close(fig)
+        written.append(f"{name_shown}/{path.name}")
         supports = [sum(bridge.spans[:i]) for i in range(1, len(bridge.spans))]
         kinds = ["sagging", "hogging"] if supports else ["sagging"]  # no hogging region on a single span
         fig, axes = plt.subplots(len(kinds), 1, figsize=(7.5, 3.0 * len(kinds) + 0.6), sharex=True, squeeze=False)

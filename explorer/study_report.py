@@ -44,6 +44,10 @@ def sweep_dict(result: SweepResult) -> dict:
                      for name in result.factor_names for c in [result.critical(name)]},
         "locations": {LOCATION_LABELS[key]: {"mean": _floats(result.mean(key)), "std": _floats(result.std(key))}
                       for key in LOCATION_KEYS},
+        "shear": {name: {"mean": _floats(result.mean(name)), "std": _floats(result.std(name))}
+                  for name in result.shear_names},
+        "shear_critical": {name: {"speed_kmh": c.speed_kmh, "mean": c.mean, "std": c.std}
+                           for name in result.shear_names for c in [result.critical(name)]},
         "n_simulations": result.n_simulations,
     }
 
@@ -71,6 +75,11 @@ def sweep_text(result: SweepResult, elapsed_s: float) -> str:
     for n in names:
         c = result.critical(n)
         lines.append(f"    {n:<7} {c.mean:.4f} (std {c.std:.4f}) at {c.speed_kmh:g} km/h")
+    if result.shear_names:
+        lines.append("  shear next to the supports (largest |V| / largest static |V|), critical speeds:")
+        for n in result.shear_names:
+            c = result.critical(n)
+            lines.append(f"    {n:<7} {c.mean:.4f} (std {c.std:.4f}) at {c.speed_kmh:g} km/h")
     lines.append(f"  elapsed {elapsed_s:.2f} s")
     return "\n".join(lines)
 
@@ -91,7 +100,7 @@ def write_text(path: Path, text: str) -> Path:
 
 def sweep_tables(result: SweepResult) -> dict[str, str]:
     """CSV texts of one sweep: ``sweep.csv`` (per speed), ``critical.csv``, ``profiles.csv`` (per crossing)."""
-    names = result.factor_names
+    names = [*result.factor_names, *result.shear_names]
     quantities = [*names, *LOCATION_KEYS]
     labels = [LOCATION_LABELS.get(q, q) for q in quantities]
     stats = {q: (result.mean(q), result.std(q)) for q in quantities}
@@ -101,7 +110,7 @@ def sweep_tables(result: SweepResult) -> dict[str, str]:
     critical = _csv_text(["factor", "speed_kmh", "mean", "std", "worst_profile"],
                          ([n, c.speed_kmh, c.mean, c.std, c.worst_profile]
                           for n in names for c in [result.critical(n)]))
-    arrays = [result.values[n] for n in names] + [result.max_sagging_x, result.max_hogging_x]
+    arrays = [result.array(n) for n in names] + [result.max_sagging_x, result.max_hogging_x]
     profiles = _csv_text(["speed_kmh", "profile", *labels],
                          ([v, k] + [a[i, k] for a in arrays]
                           for i, v in enumerate(result.speeds_kmh) for k in range(result.n_profiles)))
@@ -159,7 +168,7 @@ def study_tables(study: StudyResult) -> dict[str, str]:
     """CSV texts: ``factors.csv`` (mean, std per speed), ``locations.csv``, ``critical.csv``."""
     factors, locations, critical = [], [], []
     for (b, v, c), r in study.sweeps.items():
-        for name in r.factor_names:
+        for name in [*r.factor_names, *r.shear_names]:
             mean, std = r.mean(name), r.std(name)
             factors += [[b, v, c, s, name, mean[i], std[i]] for i, s in enumerate(r.speeds_kmh)]
             k = r.critical(name)
@@ -268,6 +277,12 @@ def study_markdown(study: StudyResult, figures: list[str] | None, figures_note: 
     for bridge, title, names in _table_groups(study):
         lines += ["", f"## {title}", "", *critical_table(study, bridge, names)]
     for bridge in study.spec.bridges:
+        names = next(r.shear_names for (b, _, _), r in study.sweeps.items() if b == bridge.name)
+        lines += ["", f"## Shear next to the supports: `{bridge.name}`", "",
+                  "The shear amplification factor at the node one element right (R) or left (L) of support j "
+                  "(V0R: next to the left end): the largest total |V| over the crossing / the largest static |V| "
+                  "there (docs/model.md §5).", "", *critical_table(study, bridge.name, names)]
+    for bridge in study.spec.bridges:
         lines += ["", f"## Design-code allowances: `{bridge.name}`", "",
                   "Per vehicle, class and factor, the highest over the speeds of the mean, of the mean + 2σ and of "
                   "the 95th percentile over the profiles, beside each code's allowance as 1 + allowance for the "
@@ -281,7 +296,8 @@ def study_markdown(study: StudyResult, figures: list[str] | None, figures_note: 
     else:
         lines += [f"![{Path(f).stem}]({f})" for f in figures]
     lines += ["", "## Files", "",
-              "* `factors.csv` — bridge, vehicle, class, speed, factor, mean, std (every speed)",
+              "* `factors.csv` — bridge, vehicle, class, speed, factor, mean, std (every speed; the shear "
+              "factors as V0R, V1L, …)",
               "* `locations.csv` — mean and std of the x of the maximum total sagging and hogging moment per speed",
               "* `critical.csv` — critical speed, highest mean, its std and the worst profile per factor",
               "* `study.json` — the settings, every per-speed result and the design-code allowances beside "

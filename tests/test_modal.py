@@ -71,7 +71,8 @@ def test_default_cut_off_factors_are_within_1e_3_of_all_modes():
                                         n_profiles=6, seed=1)
                 factors = {}
                 for modes in ("auto", "all"):
-                    m_max, m_min = moment_envelope(model, veh, speed, road, 100.0, wilson(), modes)
+                    extremes = moment_envelope(model, veh, speed, road, 100.0, wilson(), modes)
+                    m_max, m_min = extremes.moment_max, extremes.moment_min
                     factors[modes] = factor_values(model, m_max, m_min, static)
                 for name, values in factors["all"].items():
                     largest = max(largest, float(np.max(np.abs(factors["auto"][name] - values))))

@@ -20,6 +20,23 @@ from engine.study_store import UnitStore
 FAST = {"approach": 5.0, "n_profiles": 3, "seed": 3}
 
 
+@pytest.mark.parametrize("contact", ["bilateral", "unilateral"])
+def test_sweep_shear_factors_are_those_of_single_runs_and_above_1_when_dynamic(contact):
+    """The study path keeps the shear only at the nodes next to the supports (bilateral: the deck marched
+    from the entry map; unilateral: the whole crossing, every node): the same factors as a run's
+    histories; the mean, std and critical speed of a shear factor work as a moment factor's."""
+    bridge, vehicle = load_bridge("simply-supported-15"), load_vehicle("5-axle")
+    result = sweep(bridge, vehicle, "C", [60.0, 100.0], approach=8.0, n_profiles=2, seed=2, contact=contact)
+    assert result.shear_names == ["V0R", "V1L"]
+    for i, v in enumerate(result.speeds_kmh):
+        for k in range(2):
+            run = run_scenario(result.scenario(v), n_profiles=1, histories=True, first_profile=k)
+            for name in result.shear_names:
+                assert run.factors.shear[name].factor[0] == pytest.approx(result.shear[name][i, k], rel=1e-11, abs=0)
+    np.testing.assert_array_equal(result.mean("V0R"), result.shear["V0R"].mean(axis=1))
+    assert result.critical("V1L").mean == result.mean("V1L").max() > 1.0
+
+
 def test_speed_range_includes_both_ends_and_always_the_stop():
     assert speed_range("10:20:5").tolist() == [10.0, 15.0, 20.0]
     assert speed_range("10:21:5").tolist() == [10.0, 15.0, 20.0, 21.0]
@@ -47,6 +64,9 @@ def test_sweep_equals_the_same_runs_one_by_one():
             run = run_scenario(result.scenario(v), n_profiles=1, histories=True, first_profile=k)
             for name in result.factor_names:
                 assert run.factors.values[name][0] == pytest.approx(result.values[name][i, k], rel=1e-12, abs=0)
+            assert result.shear_names == list(run.factors.shear) == ["V0R", "V1L", "V1R", "V2L"]
+            for name in result.shear_names:       # the shear factors next to the supports, from the histories
+                assert run.factors.shear[name].factor[0] == pytest.approx(result.shear[name][i, k], rel=1e-12, abs=0)
             assert run.factors.max_total_sagging_x[0] == result.max_sagging_x[i, k]
             assert run.factors.max_total_hogging_x[0] == result.max_hogging_x[i, k]
     mean = result.values["HDAF"].mean(axis=1)

@@ -218,12 +218,20 @@ def test_study_writes_report_tables_json_and_figures(capsys, tmp_path):
     assert f"| {hdaf['mean']:.4f} | {hdaf['std']:.4f} | {hdaf['speed_kmh']:.2f} |" in report
     with open(out / "factors.csv") as handle:
         rows = list(csv.DictReader(handle))
-    assert len(rows) == 2 * 2 * 2 + 6 * 2 * 2  # (2 factors simply supported + 6 continuous) x 2 classes x 2 speeds
+    # (2 factors + 2 shear factors simply supported, 6 + 4 continuous) x 2 classes x 2 speeds
+    assert len(rows) == (2 + 2) * 2 * 2 + (6 + 4) * 2 * 2
     row = next(r for r in rows if r["bridge"] == "continuous-2x15" and r["roughness"] == "B"
                and r["factor"] == "HDAF" and float(r["speed_kmh"]) == 80.0)
     assert float(row["mean"]) == sweeps[("continuous-2x15", "B")]["factors"]["HDAF"]["mean"][0]
+    shear = next(r for r in rows if r["bridge"] == "continuous-2x15" and r["roughness"] == "A"
+                 and r["factor"] == "V1L" and float(r["speed_kmh"]) == 100.0)
+    assert float(shear["mean"]) == sweeps[("continuous-2x15", "A")]["shear"]["V1L"]["mean"][1]
+    v1l = sweeps[("continuous-2x15", "A")]["shear_critical"]["V1L"]
+    assert "## Shear next to the supports: `continuous-2x15`" in report
+    assert f"| 2-axle | V1L | {v1l['mean']:.4f} | {v1l['std']:.4f} | {v1l['speed_kmh']:.2f} |" in report
     figures = sorted(p.name for p in (out / "figures").glob("*.png"))
-    assert len(figures) == 2 + 1 + 6 + 1 and "continuous-2x15_max_moment_x.png" in figures
+    assert len(figures) == 2 + 1 + 1 + 6 + 1 + 1 and "continuous-2x15_max_moment_x.png" in figures
+    assert "continuous-2x15_shear.png" in figures
     assert all((out / "figures" / f).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for f in figures)
     assert all(f"(figures/{f})" in report for f in figures)
 

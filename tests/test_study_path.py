@@ -58,7 +58,8 @@ def test_moment_envelope_equals_dense_reference(name):
     model = build_bridge_model(Bridge(spans=(6.0, 6.0), element_length=1.0))
     veh, integ, speed, approach = load_vehicle(name), wilson(0.005), 20.0, 12.0
     road = iso8608_profiles("B", *path_extent(model.length, veh, speed, approach, integ.dt), n_profiles=2, seed=9)
-    m_max, m_min = moment_envelope(model, veh, speed, road, approach, integ, modes="all")
+    extremes = moment_envelope(model, veh, speed, road, approach, integ, modes="all")
+    m_max, m_min = extremes.moment_max, extremes.moment_min
     for p in range(2):
         ref = simulate_dense(model, veh, speed, road.select(p), approach, integ).moments[0]
         scale = np.max(np.abs(ref))
