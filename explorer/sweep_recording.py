@@ -6,7 +6,8 @@
 :func:`explorer.recording.save_run_recording`). Nothing is simulated here: the crossings come from
 :func:`engine.study.critical_runs`.
 
-Entity paths of a sweep recording: per sweep key ``<bridge>_<vehicle>_<class>`` and factor, the 2D
+Entity paths of a sweep recording: per sweep key ``<bridge>_<vehicle>_<class>`` and factor (the shear
+factors next to the supports, ``V0R``, …, after the moment factors), the 2D
 curve of the mean over the profiles, mean ± std and the critical speed, and the same on the ``speed``
 sequence timeline (0.01 km/h per step); ``/summary`` the markdown table of the critical speeds.
 """
@@ -63,7 +64,7 @@ def log_sweep(rec: rr.RecordingStream, sweep: SweepResult, key: str | None = Non
     color = CURVE_COLORS[color_index % len(CURVE_COLORS)]
     faint = tuple(int(c + (255 - c) * 0.5) for c in color)
     label = f"{sweep.vehicle.name}, class {sweep.roughness}"
-    for name in sweep.factor_names:
+    for name in _curve_names(sweep):
         mean, std = sweep.mean(name), sweep.std(name)
         crit = sweep.critical(name)
         base = f"/daf/{name}/{key}"
@@ -97,7 +98,7 @@ def log_sweep(rec: rr.RecordingStream, sweep: SweepResult, key: str | None = Non
 def curve_axes(name: str, sweeps: list[SweepResult]) -> tuple[float, float, float, float, float]:
     """``(v0, v1, y0, y1, scale)`` of the 2D curve view of factor ``name``: speed range (km/h),
     factor range (rounded to 0.05, covering mean ± std) and the vertical exaggeration."""
-    sweeps = [s for s in sweeps if name in s.values]
+    sweeps = [s for s in sweeps if name in _curve_names(s)]
     speeds = np.concatenate([np.asarray(s.speeds_kmh, dtype=float) for s in sweeps])
     lows = np.concatenate([s.mean(name) - s.std(name) for s in sweeps])
     highs = np.concatenate([s.mean(name) + s.std(name) for s in sweeps])
@@ -140,7 +141,7 @@ def sweep_summary_markdown(sweeps: list[SweepResult], keys: list[str]) -> str:
                   "",
                   "| factor | critical speed (km/h) | mean | std | worst profile |",
                   "|---|---|---|---|---|"]
-        for name in s.factor_names:
+        for name in _curve_names(s):
             c = s.critical(name)
             lines.append(f"| {name} | {_speed_label(c.speed_kmh)} | {c.mean:.4f} | {c.std:.4f} | {c.worst_profile} |")
         lines.append("")
@@ -155,16 +156,21 @@ def log_sweeps(rec: rr.RecordingStream, sweeps: list[SweepResult]) -> list[str]:
     for i, (s, key) in enumerate(zip(sweeps, keys)):
         log_sweep(rec, s, key, color_index=i, show_name=len(sweeps) > 1)
     for name in _factor_union(sweeps):
-        _log_curve_axes(rec, name, [s for s in sweeps if name in s.values])
+        _log_curve_axes(rec, name, [s for s in sweeps if name in _curve_names(s)])
     rec.log("/summary", rr.TextDocument(sweep_summary_markdown(sweeps, keys), media_type=rr.MediaType.MARKDOWN),
             static=True)
     return keys
 
 
+def _curve_names(sweep: SweepResult) -> list[str]:
+    """The factors drawn versus speed: the moment factors, then the shear factors next to the supports."""
+    return [*sweep.factor_names, *sweep.shear_names]
+
+
 def _factor_union(sweeps: list[SweepResult]) -> list[str]:
     names: list[str] = []
     for s in sweeps:
-        names += [n for n in s.factor_names if n not in names]
+        names += [n for n in _curve_names(s) if n not in names]
     return names
 
 

@@ -264,7 +264,9 @@ def test_sweep_recording_curves_equal_the_sweep(tiny_sweep, sweep_file):
     seq = np.array([5500, 7000, 8550])
     np.testing.assert_array_equal(recording.speed_sequence(tiny_sweep.speeds_kmh), seq)
     assert tiny_sweep.factor_names == ["SDAF1", "SDAF2", "FSDAF1", "FSDAF2", "HDAF", "FHDAF"]
-    for name in tiny_sweep.factor_names:
+    assert tiny_sweep.shear_names == ["V0R", "V1L", "V1R", "V2L"]
+    curves = tiny_sweep.factor_names + tiny_sweep.shear_names       # the shear factors are curves too
+    for name in curves:
         mean, std = tiny_sweep.mean(name), tiny_sweep.std(name)
         assert np.all(std > 0)
         base = f"/daf/{name}/{key}"
@@ -289,8 +291,10 @@ def test_sweep_recording_curves_equal_the_sweep(tiny_sweep, sweep_file):
     c = tiny_sweep.critical("HDAF")
     assert f"| HDAF | {recording._speed_label(c.speed_kmh)} | {c.mean:.4f} | {c.std:.4f} | {c.worst_profile} |" in text[0]
     views = rec.blueprint_views()
-    assert sum(cls == "2D" for cls, _ in views) == 6 and sum(cls == "TimeSeries" for cls, _ in views) == 6
-    assert {origin for cls, origin in views if cls == "TimeSeries"} == {f"/daf/{n}" for n in tiny_sweep.factor_names}
+    c = tiny_sweep.critical("V1L")
+    assert f"| V1L | {recording._speed_label(c.speed_kmh)} | {c.mean:.4f} | {c.std:.4f} | {c.worst_profile} |" in text[0]
+    assert sum(cls == "2D" for cls, _ in views) == 10 and sum(cls == "TimeSeries" for cls, _ in views) == 10
+    assert {origin for cls, origin in views if cls == "TimeSeries"} == {f"/daf/{n}" for n in curves}
 
 
 def test_a_study_of_several_sweeps_keeps_them_apart(tiny_sweep, tmp_path):
