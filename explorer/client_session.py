@@ -59,6 +59,10 @@ class ClientSession:
         self._pending: tuple | None = None      # (run, settings) finished, waiting for the streaming thread
         self._closed = False
         self._scale_dirty = False               # a new vertical scale (_new_scale) waits for the streaming thread
+        self._compare_wanted = None             # (on, (run, settings) kept or None) waits for the streaming thread
+        self._plots_dirty = False               # the history plots wait to be rebuilt (a new x axis)
+        self._aspect_dirty = False              # ... to get a new height (Taller plots)
+        self.ghost = None                       # compare mode's GhostBeam (explorer.compare), streaming thread only
         self.road_scale_chosen = False          # the user set the road exaggeration (for this roughness class)
         self._wake = threading.Event()
         self.save_button, self.saved_text = controls.add_recording_folder(client.gui, self.panels, output_dir)
@@ -171,8 +175,8 @@ class ClientSession:
         self.sweep = result
         self.sweep_settings = settings
         names = result.factor_names
-        self.panels.show_sweep(result.speeds_kmh, names, {k: result.mean(k) for k in names})
         crit = self.critical()
+        self.panels.show_sweep(result, crit)
         lines = [f"{name}: max mean {result.critical(name).mean:.3f} at {result.critical(name).speed_kmh:g} km/h"
                  for name in names]
         self.panels.sweep_text.content = (f"{len(result.speeds_kmh)} speeds × {n_profiles} profile(s). "

@@ -18,7 +18,7 @@ from engine.validation import within
 
 from . import scene as geo
 from . import session as ss
-from .panels import DECK_EXAGGERATION, ROAD_EXAGGERATION, Panels
+from .panels import DECK_EXAGGERATION, ROAD_EXAGGERATION, X_AXES, Panels
 from .streaming import home_camera
 
 SLOW_MOTION_RATE = 0.1   # × : a loss of contact chosen in the list plays at this rate …
@@ -132,6 +132,9 @@ def wire(session) -> None:
     bind(session, p.road_scale, lambda v: _set_scale(session, road=v), p.view_status)
     bind(session, p.rate, session.playback.set_rate, p.playback_status)
     bind(session, p.time, lambda t: _scrub(session, t), p.playback_status)
+    bind(session, p.compare, lambda on: set_compare(session, on), p.compare_status)
+    bind(session, p.x_axis, lambda v: _replot(session, x_axis=v))
+    bind(session, p.tall_plots, lambda v: _replot(session, tall=v))
 
     @p.new_profile.on_click
     def _(event) -> None:
@@ -202,6 +205,28 @@ def _wire_sweep_and_recording(session) -> None:
             session.reject(str(exc), session.saved_text)
         finally:
             session.save_button.disabled = session.output_dir is None
+
+
+def set_compare(session, on: bool) -> None:
+    """Compare mode on (the run shown becomes the reference: ghost beam and dashed series) or off (both
+    removed); applied by the streaming thread. :class:`InputError` before the first run is shown."""
+    if on and session.run is None:
+        raise InputError("compare: no run is shown yet; wait for the first run")
+    with session.lock:
+        session._compare_wanted = (bool(on), (session.run, session.run_settings) if on else None)
+    session._wake.set()
+
+
+def _replot(session, x_axis: str | None = None, tall: bool | None = None) -> None:
+    """A new x axis (rebuilds the history plots) or plot height (resizes them), by the streaming thread."""
+    if x_axis is not None and x_axis not in X_AXES:
+        raise InputError(f"x axis: unknown {x_axis!r} (choose from {', '.join(X_AXES)})")
+    with session.lock:
+        if x_axis is not None:
+            session._plots_dirty = True
+        if tall is not None:
+            session._aspect_dirty = True
+    session._wake.set()
 
 
 def choose_preset(session, name: str) -> None:

@@ -14,7 +14,9 @@ from engine.codes import EN_1991_2, EN_1991_2_NOTE, allowance_table
 from engine.presets import preset_names
 from engine.scenario import ScenarioRun
 from engine.simulate import lift_off_intervals
+from engine.study import Critical, SweepResult
 
+from . import compare as cmp
 from . import scene as geo
 from . import session as ss
 
@@ -82,15 +84,27 @@ def marker(time_s: np.ndarray, t: float) -> np.ndarray:
     return out
 
 
+X_AXES = {"time": "t [s]", "front-axle position": "front axle x [m]"}   # the history plots' x axis → its label
+PLOT_ASPECT = 2.0           # width / height of a history plot
+TALL_PLOT_ASPECT = 1.0      # ... with "Taller plots": twice as tall
+
+
+def plot_x(run: ScenarioRun, idx: np.ndarray, position_axis: bool) -> np.ndarray:
+    """The history plots' x values at steps ``idx``: the time (s), or with ``position_axis`` the front
+    axle's position (m from the bridge's left end)."""
+    return run.result.front_position[idx] if position_axis else run.result.time[idx]
+
+
 def moment_series(run: ScenarioRun, section_node: int, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Time (s), total and static bending moment (kN·m, sagging positive) at a node, at steps ``idx``."""
     res = run.result
     return res.time[idx], res.moments[0, idx, section_node] / 1e3, res.static_moments[idx, section_node] / 1e3
 
 
-def factors_markdown(run: ScenarioRun, profile: int | None = None) -> str:
+def factors_markdown(run: ScenarioRun, profile: int | None = None, reference: cmp.Reference | None = None) -> str:
     """Readout of the run: factors, maxima and their locations, minimum contact forces; ``profile``:
-    the index of the random profile shown (named in the readout)."""
+    the index of the random profile shown (named in the readout); ``reference``: compare mode's run,
+    whose factors follow the run's."""
     f = run.factors
     sc = run.scenario
     rows = " | ".join(f"**{name}** {float(v[0]):.3f}" for name, v in f.values.items())
@@ -101,6 +115,7 @@ def factors_markdown(run: ScenarioRun, profile: int | None = None) -> str:
         f"**Run**: {sc.vehicle.name} on {sc.bridge.name} at {sc.speed_kmh:.0f} km/h, road {road}"
         f" — {run.result.n_steps} steps, {run.elapsed_s * 1e3:.0f} ms",
         f"Factors: {rows}",
+        *([cmp.readout_line(reference)] if reference is not None else []),
         f"Max sagging {float(f.max_total_sagging[0]) / 1e3:.1f} kN·m at x = {float(f.max_total_sagging_x[0]):.2f} m",
     ]
     if sc.bridge.is_continuous:
@@ -144,16 +159,37 @@ def shear_markdown(run: ScenarioRun) -> list[str]:
     return ["**Shear next to the supports**", "\n".join(lines)]
 
 
-def _moment_plot(run: ScenarioRun, section, idx, t: float, order=None):
+def _moment_plot(run: ScenarioRun, section, idx, t: float, position_axis: bool = False,
+                 reference: cmp.Reference | None = None) -> tuple[np.ndarray, ...]:
+    """A moment plot's data: x, total and static moment (kN·m), the reference's total moment at the
+    section's x when compare mode is on and its deck reaches there, and the "now" marker."""
     time_s, total, static = moment_series(run, section.node, idx)
-    return (time_s, total, static, marker(time_s, t))
+    ref = cmp.reference_moment(reference, section.x) if reference is not None else None
+    extra = () if ref is None else (cmp.reference_on(reference, run, idx, position_axis, ref / 1e3),)
+    return (plot_x(run, idx, position_axis), total, static, *extra, marker(time_s, t))
 
 
-def _series(labels: list[str], extra: tuple = ()) -> tuple:
-    out = [up.Series(label="t [s]")]
+def _contact_plot(run: ScenarioRun, idx, t: float, position_axis: bool = False,
+                  reference: cmp.Reference | None = None) -> tuple[np.ndarray, ...]:
+    """The contact plot's data: x, every axle's force (kN), the zero line, the lift-off band, the
+    reference's axle forces (kN) in compare mode, and the "now" marker."""
+    ref = () if reference is None else tuple(
+        cmp.reference_on(reference, run, idx, position_axis, f / 1e3) for f in reference.run.result.contact_forces[0].T)
+    return (plot_x(run, idx, position_axis), *contact_series(run, idx), *ref, marker(run.result.time[idx], t))
+
+
+def _reference_series(labels: list[str]) -> list:
+    """The reference's series: dashed, in the lighter colours of the run's series."""
+    return [up.Series(label=label, stroke=cmp.lighter(SERIES_COLOURS[i % len(SERIES_COLOURS)]), width=1.6,
+                      dash=cmp.REFERENCE_DASH) for i, label in enumerate(labels)]
+
+
+def _series(labels: list[str], extra: tuple = (), x_label: str = "t [s]", reference: tuple = ()) -> tuple:
+    out = [up.Series(label=x_label)]
     for i, label in enumerate(labels):
         out.append(up.Series(label=label, stroke=SERIES_COLOURS[i % len(SERIES_COLOURS)], width=1.6))
     out.extend(extra)
+    out.extend(_reference_series(list(reference)))
     out.append(up.Series(label="now", stroke="#e03131", width=1.5, scale="now"))
     return tuple(out)
 
@@ -196,6 +232,7 @@ class Panels:
         self.moment_plots: dict[str, object] = {}
         self.contact_plot = None
         self.sweep_plot = None
+        self.reference: cmp.Reference | None = None    # compare mode's run, shown in every history plot
         self.preset = gui.add_dropdown("Lecture preset", (ss.NO_PRESET, *ss.LECTURE_PRESETS), initial_value=ss.NO_PRESET,
                                        hint="the paper's cases and two teaching cases: sets the controls and runs it")
         self.projector = gui.add_checkbox("Projector mode", False,
@@ -219,6 +256,11 @@ class Panels:
             self.seed = gui.add_number("Profile seed", defaults.seed, min=ss.SEED[0], max=ss.SEED[1], step=1)
             self.new_profile = gui.add_button("New profile", hint="next seed")
             self.status = gui.add_markdown("")
+        with gui.add_folder("Compare"):
+            self.compare = gui.add_checkbox("Compare", False,
+                                            hint="keep the run shown as a reference: a ghost beam in the scene and "
+                                                 "a dashed series in every plot; then change the layout, speed …")
+            self.compare_status = gui.add_markdown("")
         with gui.add_folder("View"):
             self.deck_scale = gui.add_slider("Deflection exaggeration ×", min=DECK_EXAGGERATION[0],
                                              max=DECK_EXAGGERATION[1], step=1, initial_value=1000)
@@ -248,6 +290,11 @@ class Panels:
         with self.plots:
             self.show_approach = gui.add_checkbox("Show approach", False,
                                                   hint="plot the whole run, the approach included")
+            self.x_axis = gui.add_dropdown("x axis", tuple(X_AXES), initial_value="time",
+                                           hint="time, or the front axle's position (m from the bridge's left end)")
+            self.tall_plots = gui.add_checkbox("Taller plots", False,
+                                               hint="every history plot twice as tall (the corner button of a plot "
+                                                    "opens it large)")
         with gui.add_folder("Speed sweep", expand_by_default=False):
             self.sweep_from = gui.add_number("From [km/h]", 40.0, min=ss.SPEED_KMH[0], max=ss.SPEED_KMH[1], step=5.0)
             self.sweep_to = gui.add_number("To [km/h]", 140.0, min=ss.SPEED_KMH[0], max=ss.SPEED_KMH[1], step=5.0)
@@ -269,21 +316,45 @@ class Panels:
                 handle.remove()
         self.moment_plots = {}
         idx = plot_indices(len(run.result.time), start=history_start(run, self.show_approach.value))
+        position, ref = self.position_axis, self.reference
+        x_label = X_AXES[self.x_axis.value]
         with self.plots:
             for section in run.model.sections:
                 kind = "sagging" if section.kind == "sagging" else "hogging"
+                data = _moment_plot(run, section, idx, 0.0, position, ref)
+                refs = (ref.label,) if len(data) == 5 else ()
+                note = f" — {cmp.NO_REFERENCE_DECK}" if ref is not None and not refs else ""
                 self.moment_plots[section.name] = self.gui.add_uplot(
-                    data=_moment_plot(run, section, idx, 0.0), series=_widen(_series(["total", "static"]), self.line_scale),
-                    title=f"{section.name} ({kind}, x = {section.x:g} m): moment [kN·m]",
-                    scales=_NOW_SCALE, axes=_AXES, aspect=2.0)
+                    data=data, series=_widen(_series(["total", "static"], x_label=x_label, reference=refs),
+                                             self.line_scale),
+                    title=f"{section.name} ({kind}, x = {section.x:g} m): moment [kN·m]{note}",
+                    scales=_NOW_SCALE, axes=_AXES, aspect=self.plot_aspect)
             n_axles = run.scenario.vehicle.n_axles
+            refs = () if ref is None else tuple(f"ref axle {i + 1}" for i in range(ref.run.scenario.vehicle.n_axles))
             self.contact_plot = self.gui.add_uplot(
-                data=(run.result.time[idx], *contact_series(run, idx), marker(run.result.time[idx], 0.0)),
-                series=_widen(_series([f"axle {i + 1}" for i in range(n_axles)], (_ZERO, _LIFT_OFF)),
+                data=_contact_plot(run, idx, 0.0, position, ref),
+                series=_widen(_series([f"axle {i + 1}" for i in range(n_axles)], (_ZERO, _LIFT_OFF), x_label, refs),
                               self.line_scale),
-                title="Contact force per axle [kN]", scales=_CONTACT_SCALES, axes=_CONTACT_AXES, aspect=2.0)
+                title="Contact force per axle [kN]" + (f" (dashed: {ref.label})" if ref is not None else ""),
+                scales=_CONTACT_SCALES, axes=_CONTACT_AXES, aspect=self.plot_aspect)
         self._idx = idx
         self._run = run
+
+    @property
+    def position_axis(self) -> bool:
+        """True when the history plots' x axis is the front axle's position (m), not the time (s)."""
+        return self.x_axis.value == "front-axle position"
+
+    @property
+    def plot_aspect(self) -> float:
+        """Width / height of the history plots: :data:`TALL_PLOT_ASPECT` with *Taller plots*."""
+        return TALL_PLOT_ASPECT if self.tall_plots.value else PLOT_ASPECT
+
+    def set_plot_height(self) -> None:
+        """Give every history plot the aspect of :attr:`plot_aspect` (the browser redraws it)."""
+        for handle in (*self.moment_plots.values(), self.contact_plot):
+            if handle is not None:
+                handle.aspect = self.plot_aspect
 
     def window_start(self, run: ScenarioRun) -> float:
         """Time (s) the history plots start at, and the playback loop: 0 with *Show approach*, else
@@ -294,11 +365,10 @@ class Panels:
         """New data for the history plots of ``run`` (same sections and axles as the plots built), over
         the window of :func:`history_start`, the marker at ``t`` (s)."""
         idx = plot_indices(len(run.result.time), start=history_start(run, self.show_approach.value))
-        res = run.result
-        mark = marker(res.time[idx], t)
+        position, ref = self.position_axis, self.reference
         for section in run.model.sections:
-            self.moment_plots[section.name].data = _moment_plot(run, section, idx, t)
-        self.contact_plot.data = (res.time[idx], *contact_series(run, idx), mark)
+            self.moment_plots[section.name].data = _moment_plot(run, section, idx, t, position, ref)
+        self.contact_plot.data = _contact_plot(run, idx, t, position, ref)
         self._idx, self._run = idx, run
 
     def update_markers(self, t: float) -> None:
@@ -357,16 +427,42 @@ class Panels:
                                                                "y": up.Scale(range=y_range)})
         self._speed_curve_labels = (labels, y_range)
 
-    def show_sweep(self, speeds: np.ndarray, names: list[str], means: dict[str, np.ndarray]) -> None:
+    def show_sweep(self, result: SweepResult, critical: tuple[str, Critical]) -> None:
+        """Plot the sweep's mean factors over speed, each with a band of ± one standard deviation over
+        the profiles, and mark the ``critical`` ``(factor, Critical)``: the highest mean's speed."""
         if self.sweep_plot is not None:
             self.sweep_plot.remove()
-        series = [up.Series(label="v [km/h]")] + [
-            up.Series(label=n, stroke=SERIES_COLOURS[i % len(SERIES_COLOURS)], width=1.6) for i, n in enumerate(names)]
+        names = result.factor_names
+        series, bands = [up.Series(label="v [km/h]")], []
+        for i, n in enumerate(names):
+            colour = SERIES_COLOURS[i % len(SERIES_COLOURS)]
+            series += [up.Series(label=n, stroke=colour, width=1.6),
+                       up.Series(label=f"{n} + σ", stroke=cmp.lighter(colour, 0.5), width=0.6),
+                       up.Series(label=f"{n} − σ", stroke=cmp.lighter(colour, 0.5), width=0.6)]
+            bands.append(up.Band(series=(3 * i + 2, 3 * i + 3), fill=cmp.lighter(colour, 0.15)))
+        name, crit = critical
+        series.append(up.Series(label=f"critical: {name} {crit.mean:.3f} at {crit.speed_kmh:g} km/h", stroke="#e03131",
+                                width=0.0, points={"show": True, "size": 12, "width": 3, "fill": "rgba(0,0,0,0)"}))
+        data = sweep_plot_data(result, critical)
         with self.sweep_holder:
             self.sweep_plot = self.gui.add_uplot(
-                data=(np.asarray(speeds, float), *[np.asarray(means[n], float) for n in names]),
-                series=_widen(series, self.line_scale), title="Mean factor vs speed", aspect=1.6,
-                scales={"x": up.Scale(time=False)})
+                data=data, series=_widen(series, self.line_scale), bands=tuple(bands), aspect=1.3,
+                title="Mean factor vs speed, ± 1 std over the profiles", scales={"x": up.Scale(time=False),
+                                                             "y": up.Scale(range=factor_range(data[1:]))})
+
+
+def sweep_plot_data(result: SweepResult, critical: tuple[str, Critical]) -> tuple[np.ndarray, ...]:
+    """The sweep plot's data: the speeds (km/h); per factor its mean, mean + std and mean − std over the
+    profiles (sample std, :meth:`engine.study.SweepResult.std`); the critical factor's mean at the
+    critical speed (NaN at the other speeds)."""
+    rows = []
+    for n in result.factor_names:
+        mean, std = result.mean(n), result.std(n)
+        rows += [mean, mean + std, mean - std]
+    name, crit = critical
+    mark = np.full(len(result.speeds_kmh), np.nan)
+    mark[crit.index] = result.mean(name)[crit.index]
+    return (np.asarray(result.speeds_kmh, float), *[np.asarray(r, float) for r in rows], mark)
 
 
 MAX_CURVES = len(SERIES_COLOURS)   # series of the Speed curve plot (the oldest is dropped beyond)

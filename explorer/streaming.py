@@ -15,6 +15,7 @@ import time
 
 from engine.scenario import ScenarioRun
 
+from . import compare as cmp
 from . import scene as geo
 from . import session as ss
 from .panels import MAX_CURVES, ROAD_EXAGGERATION, curve_label, factors_markdown, main_factor
@@ -86,8 +87,7 @@ def install(session, run: ScenarioRun, settings: ss.Settings) -> None:
     else:                   # the first run: from the loop's start
         session.playback.place(session.playback.start)
     session.panels.time.max = round(float(res.time[-1]), 2)
-    random_road = settings.road not in ("smooth", "bump")
-    session.panels.readout.content = factors_markdown(run, settings.profile if random_road else None)
+    show_readout(session, run, settings)
     session._events = session.panels.show_events(run)
     session.view.set_events(list(session._events.values()))
     session.panels.status.content = ""
@@ -99,6 +99,45 @@ def install(session, run: ScenarioRun, settings: ss.Settings) -> None:
     preset = ss.LECTURE_PRESETS.get(session.panels.preset.value)
     if preset is not None and not ss.is_preset(settings, preset):
         session.panels.preset.value = ss.NO_PRESET     # a control moved away from the preset chosen
+
+
+def show_readout(session, run: ScenarioRun, settings: ss.Settings) -> None:
+    """The readout of ``run`` (made with ``settings``), with compare mode's reference if any."""
+    random_road = settings.road not in ("smooth", "bump")
+    session.panels.readout.content = factors_markdown(run, settings.profile if random_road else None,
+                                                      session.panels.reference)
+
+
+def apply_plot_changes(session, t: float) -> None:
+    """Apply what the controls asked of the plots and the ghost beam (streaming thread, inside the
+    client's ``atomic``): compare mode on — the run shown kept as the reference, its ghost beam at time
+    ``t`` (s) — or off, a new x axis, taller or normal plots."""
+    with session.lock:
+        wanted, session._compare_wanted = session._compare_wanted, None
+        rebuild, session._plots_dirty = session._plots_dirty, False
+        resize, session._aspect_dirty = session._aspect_dirty, False
+    panels = session.panels
+    if wanted is not None:
+        on, kept = wanted
+        if session.ghost is not None:
+            session.ghost.remove()
+            session.ghost = None
+        panels.reference = cmp.Reference(*kept) if on else None
+        if panels.reference is not None:
+            session.ghost = cmp.GhostBeam(session.client.scene, panels.reference, session.view.scale)
+            session.ghost.frame(t, session.view.scale)
+            panels.compare_status.content = (f"**{panels.reference.label}** ({panels.reference.description}): "
+                                              "the translucent beam and the dashed series. Uncheck to clear.")
+        else:
+            panels.compare_status.content = ""
+        rebuild = True
+    if session.run is None:
+        return
+    if rebuild:
+        panels.build_plots(session.run)
+        show_readout(session, session.run, session.run_settings)
+    elif resize:
+        panels.set_plot_height()
 
 
 def add_to_speed_curve(session, run: ScenarioRun, settings: ss.Settings) -> None:
@@ -150,6 +189,7 @@ def stream(session) -> None:
             with session.lock:
                 pending = session._pending        # stays pending until it is on screen (see settled)
                 scale_dirty, session._scale_dirty = session._scale_dirty, False
+                plot_changes = session._compare_wanted is not None or session._plots_dirty or session._aspect_dirty
             try:
                 with session.client.atomic():
                     if pending is not None:
@@ -158,6 +198,8 @@ def stream(session) -> None:
                         session.view.set_scale(session._new_scale)
                         if session.run is not None:
                             show_road_warning(session)
+                    if plot_changes:
+                        apply_plot_changes(session, session.playback.t)
             finally:
                 with session.lock:
                     if pending is not None and session._pending is pending:
@@ -169,6 +211,8 @@ def stream(session) -> None:
                 if key != shown_key:
                     with session.client.atomic():
                         session.last_pose = session.view.frame(k)
+                        if session.ghost is not None:         # compare mode: the reference at the same time
+                            session.ghost.frame(t, session.view.scale)
                     shown_key = key
                     session.frames.tick()
                 if session.panels.follow.value:    # also while paused: the camera stays on the truck
