@@ -12,7 +12,6 @@ import io
 import os
 import shutil
 import socket
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -22,7 +21,6 @@ from explorer import scene as geo
 from waiting import wait_until
 
 CHROMIUM = os.environ.get("VBI_CHROMIUM", "/usr/bin/chromium")
-SCREENSHOT = Path(__file__).resolve().parent.parent / "docs" / "explorer.png"
 ARGS = ["--no-sandbox", "--disable-gpu", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
         "--disable-background-networking", "--disable-component-update", "--disable-sync", "--no-first-run",
         "--disable-quic"]
@@ -177,11 +175,11 @@ def test_page_loads_renders_the_deck_and_shows_every_control(tab):
     assert np.abs(pixels.reshape(-1, 3) - background).sum(axis=1).max() > 100   # not a blank canvas
 
 
-def test_readme_screenshot(tab, tmp_path):
-    """Pause with the truck over the pier, turn on nothing else, and take the README's picture
-    (written to docs/explorer.png only with VBI_UPDATE_SCREENSHOTS=1, so test runs leave the tree clean)."""
+def test_a_paused_picture_settles_and_playback_resumes(tab, tmp_path):
+    """Pause with the truck over the pier and take a picture once it has stopped changing (as
+    docs/explorer_screenshots.py does for the README's pictures); play and restart resume the loop."""
     page, session = tab
-    target = SCREENSHOT if os.environ.get("VBI_UPDATE_SCREENSHOTS") == "1" else tmp_path / SCREENSHOT.name
+    target = tmp_path / "explorer.png"
     res = session.run.result
     k = int(np.argmin(np.abs(res.axle_positions[:, 0] - 0.62 * session.run.model.length)))
     page.get_by_role("button", name="Pause").click()
