@@ -178,3 +178,23 @@ def test_sweep_plot_draws_mean_and_std_bands_and_marks_the_critical_speed(tab):
     assert mark[j] == pytest.approx(expected.mean(critical)[j], rel=1e-12)
     v = expected.speeds_kmh[j]
     assert drawn["labels"][-1] == f"critical: {critical} {expected.mean(critical)[j]:.3f} at {v:g} km/h"
+
+
+def test_the_reference_is_sampled_at_the_same_time_or_front_axle_position_and_only_on_its_deck():
+    """Without a browser: a reference at 80 km/h against a run at 100 km/h — on the time axis its values at
+    the run's times, on the position axis at the run's front-axle positions (the same place on the road);
+    its moment at a node's x is that node's history, and beyond its deck there is none."""
+    settings = ss.Settings(spans=(15.0,), speed_kmh=80.0)
+    ref = cmp.Reference(ss.simulate(settings), settings)
+    run = ss.simulate(settings.replace(spans=(15.0, 15.0), speed_kmh=100.0))
+    idx = plot_indices(len(run.result.time), start=history_start(run, False))
+    node = int(np.flatnonzero(np.isclose(ref.run.model.x_nodes, 7.5))[0])
+    moment = cmp.reference_moment(ref, 7.5)
+    np.testing.assert_array_equal(moment, ref.run.result.moments[0][:, node])
+    assert cmp.reference_moment(ref, 22.5) is None and cmp.reference_moment(ref, 15.0) is not None
+    by_time = cmp.reference_on(ref, run, idx, False, moment)
+    by_place = cmp.reference_on(ref, run, idx, True, moment)
+    np.testing.assert_allclose(by_time, np.interp(run.result.time[idx], ref.run.result.time, moment))
+    np.testing.assert_allclose(by_place, np.interp(run.result.front_position[idx], ref.run.result.front_position, moment))
+    assert not np.allclose(by_time, by_place)              # different speeds: another time, another place
+    assert ref.label == "ref: simply-supported-15, 80 km/h"
