@@ -124,49 +124,46 @@ def _draw(study: StudyResult, folder: Path, name_shown: str) -> list[str]:
             ax_mean.grid(alpha=0.3)
             ax_std.grid(alpha=0.3)
             ax_mean.legend(fontsize=8)
-            fig.subplots_adjust(**_margins(fig))
-            path = folder / f"{bridge.name}_{name}.png"
-            _save(fig, path)
-            plt.close(fig)
-            written.append(f"{name_shown}/{path.name}")
+            written.append(_finish(plt, fig, folder / f"{bridge.name}_{name}.png", name_shown))
         shear_names = next(iter(sweeps.values())).shear_names
-        fig, axes = plt.subplots(len(shear_names), 1, figsize=(7.5, 2.2 * len(shear_names) + 0.6), sharex=True,
-                                 squeeze=False)
-        axes = axes[:, 0]
-        for (v, c), r in sweeps.items():
-            for ax, name in zip(axes, shear_names):
-                ax.plot(r.speeds_kmh, r.mean(name), linestyle=styles[c], color=colours[v], label=f"{v}, class {c}")
-        for ax, name in zip(axes, shear_names):
-            ax.set_ylabel(f"{name}: mean")
-            ax.grid(alpha=0.3)
-        axes[0].set_title(f"{bridge.name}: shear factors next to the supports over {spec.n_profiles} profiles")
-        axes[-1].set_xlabel("speed [km/h]")
-        axes[0].legend(fontsize=8)
-        fig.subplots_adjust(**_margins(fig))
-        path = folder / f"{bridge.name}_shear.png"
-        _save(fig, path)
-        plt.close(fig)
-        written.append(f"{name_shown}/{path.name}")
+        fig = _stacked_means(plt, sweeps, shear_names, [f"{n}: mean" for n in shear_names], styles, colours, 2.2,
+                             f"{bridge.name}: shear factors next to the supports over {spec.n_profiles} profiles")
+        written.append(_finish(plt, fig, folder / f"{bridge.name}_shear.png", name_shown))
         supports = [sum(bridge.spans[:i]) for i in range(1, len(bridge.spans))]
         kinds = ["sagging", "hogging"] if supports else ["sagging"]  # no hogging region on a single span
-        fig, axes = plt.subplots(len(kinds), 1, figsize=(7.5, 3.0 * len(kinds) + 0.6), sharex=True, squeeze=False)
-        axes = axes[:, 0]
-        for (v, c), r in sweeps.items():
-            for ax, kind in zip(axes, kinds):
-                ax.plot(r.speeds_kmh, r.mean(f"max_{kind}_x"), linestyle=styles[c], color=colours[v],
-                        label=f"{v}, class {c}")
-        for ax, kind in zip(axes, kinds):
+        fig = _stacked_means(plt, sweeps, [f"max_{kind}_x" for kind in kinds],
+                             [f"x of max total {kind} [m]" for kind in kinds], styles, colours, 3.0,
+                             f"{bridge.name}: x of the maximum total moment (mean over profiles)")
+        for ax in fig.axes:
             for x in supports:
                 ax.axhline(x, color="grey", linewidth=0.8)
             ax.set_ylim(0.0, sum(bridge.spans))
-            ax.set_ylabel(f"x of max total {kind} [m]")
-            ax.grid(alpha=0.3)
-        axes[0].set_title(f"{bridge.name}: x of the maximum total moment (mean over profiles)")
-        axes[-1].set_xlabel("speed [km/h]")
-        axes[0].legend(fontsize=8)
-        fig.subplots_adjust(**_margins(fig))
-        path = folder / f"{bridge.name}_max_moment_x.png"
-        _save(fig, path)
-        plt.close(fig)
-        written.append(f"{name_shown}/{path.name}")
+        written.append(_finish(plt, fig, folder / f"{bridge.name}_max_moment_x.png", name_shown))
     return written
+
+
+def _stacked_means(plt, sweeps: dict, quantities: list[str], labels: list[str], styles: dict, colours: dict,
+                   height: float, title: str):
+    """One subplot per quantity (a factor, shear factor or location of a :class:`~engine.study.SweepResult`)
+    with its mean over the profiles versus speed, one line per (vehicle, class) of ``sweeps``."""
+    fig, axes = plt.subplots(len(quantities), 1, figsize=(7.5, height * len(quantities) + 0.6), sharex=True,
+                             squeeze=False)
+    axes = axes[:, 0]
+    for (v, c), r in sweeps.items():
+        for ax, quantity in zip(axes, quantities):
+            ax.plot(r.speeds_kmh, r.mean(quantity), linestyle=styles[c], color=colours[v], label=f"{v}, class {c}")
+    for ax, label in zip(axes, labels):
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    axes[0].set_title(title)
+    axes[-1].set_xlabel("speed [km/h]")
+    axes[0].legend(fontsize=8)
+    return fig
+
+
+def _finish(plt, fig, path: Path, name_shown: str) -> str:
+    """Lay out, save and close ``fig``; returns its path as the report shows it, ``<name_shown>/<file>``."""
+    fig.subplots_adjust(**_margins(fig))
+    _save(fig, path)
+    plt.close(fig)
+    return f"{name_shown}/{path.name}"
