@@ -66,6 +66,13 @@ class VehicleTables:
 def vehicle_tables(vehicle: Vehicle, integrator: Integrator, acceleration: float = 0.0) -> VehicleTables:
     """The :class:`VehicleTables` of ``vehicle`` stepped by ``integrator``, accelerating at ``acceleration``
     (m/s², negative: braking)."""
+    return system_tables(vehicle, integrator, vehicle.inertial_loads(acceleration) if acceleration != 0.0 else None)
+
+
+def system_tables(vehicle, integrator: Integrator, loads: np.ndarray | None = None) -> VehicleTables:
+    """The :class:`VehicleTables` of a vehicle system stepped by ``integrator``: a :class:`Vehicle` or the
+    combined vehicles of an event (:class:`engine.traffic.Convoy`: the same matrices and axle tables,
+    block-diagonal), with ``loads`` (n_dof,) its constant external generalised forces (N, N·m; None: none)."""
     I = integrator
     P = vehicle.static_loads.astype(float)
     n_axles = len(P)
@@ -85,6 +92,6 @@ def vehicle_tables(vehicle: Vehicle, integrator: Integrator, acceleration: float
     S = K_free + I.A_M * Mv + I.A_C * C_free
     Q = np.linalg.solve(S, np.hstack([I.m_coef[j] * Mv + I.c_coef[j] * C_free for j in range(3)]))
     Rv = np.linalg.solve(S, E)
-    load = np.linalg.solve(S, vehicle.inertial_loads(acceleration)) if acceleration != 0.0 else np.zeros(nv)
+    load = np.linalg.solve(S, loads) if loads is not None else np.zeros(nv)
     return VehicleTables(P, kt, ct, kt + I.A_C * ct, dof, np.ascontiguousarray(Q), np.ascontiguousarray(Rv),
                          np.ascontiguousarray(E.T @ Rv), I, load)

@@ -26,11 +26,11 @@ class _CoupledSystem:
     """The vehicle and the bridge as one system of ``n = n_v + n_b`` DOFs (vehicle first) along a crossing:
     its matrices, loads and tyre forces at every step, for a given contact set ``on`` (n_axles,) of bools."""
 
-    def __init__(self, model: BridgeModel, vehicle: Vehicle, c, road: RoadProfile, acceleration: float) -> None:
+    def __init__(self, model: BridgeModel, vehicle: Vehicle, c, road: RoadProfile, inertial: np.ndarray) -> None:
         self.model, self.vehicle = model, vehicle
         self.r = c.road_at(road.heights)                                     # (n_p, n_t, n_axles) m
-        self.rdot = c.speeds[None, :, None] * c.road_at(road.slopes)          # m/s
-        self.inertial = vehicle.inertial_loads(acceleration)                  # constant loads on the vehicle
+        self.rdot = c.velocities[None] * c.road_at(road.slopes)               # m/s, each axle's signed velocity
+        self.inertial = inertial                                              # constant loads on the vehicle
         self.nv, nb = vehicle.n_dof, model.n_free
         self.n = self.nv + nb
         Mv, self.Cv, self.Kv = vehicle.matrices
@@ -103,7 +103,15 @@ def simulate_dense(model: BridgeModel, vehicle: Vehicle, speed: float, road: Roa
     check_contact(contact)
     c = make_crossing(modal_basis(model, "all", integrator.dt), vehicle, speed, road, approach, integrator,
                       acceleration)
-    system = _CoupledSystem(model, vehicle, c, road, acceleration)
+    return dense_march(model, vehicle, c, road, integrator, contact, vehicle.inertial_loads(acceleration))
+
+
+def dense_march(model: BridgeModel, vehicle, c, road: RoadProfile, integrator: Integrator, contact: str,
+                inertial: np.ndarray) -> RunResult:
+    """The dense reference solution along a given crossing ``c`` (:class:`engine.march.Crossing`, also an
+    event's, :mod:`engine.traffic`): ``vehicle`` has the :class:`~engine.vehicle.Vehicle` matrices and axle
+    tables (or is an event's combined system) and ``inertial`` (n_dof,) its constant loads (N, N·m)."""
+    system = _CoupledSystem(model, vehicle, c, road, inertial)
     n_p, n_t, n_axles, n, nv, dof = road.n_profiles, c.n_t, c.X.shape[1], system.n, system.nv, system.dof
     U, V = np.zeros((n_p, n_t, n)), np.zeros((n_p, n_t, n))
     F, S = np.zeros((n_p, n_t, n_axles)), np.zeros((n_p, n_t, n_axles))
@@ -142,7 +150,7 @@ def simulate_dense(model: BridgeModel, vehicle: Vehicle, speed: float, road: Roa
             ON[p, t], S[p, t] = on, squeeze
     qb, X = U[:, :, nv:], c.X
     result = RunResult(
-        speed=float(speed), dt=float(integrator.dt), time=c.time, front_position=c.front, axle_positions=X,
+        speed=float(c.speed), dt=float(integrator.dt), time=c.time, front_position=c.front, axle_positions=X,
         x_nodes=model.x_nodes, deflection=qb @ model.deflection_matrix.T, moments=qb @ model.moment_matrix.T,
         static_moments=static_moment_history(model, vehicle, X), shears=qb @ model.shear_matrix.T,
         static_shears=static_moment_history(model, vehicle, X, "shear"), contact_forces=F,

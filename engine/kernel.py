@@ -10,7 +10,8 @@ upward positive, tyre forces positive in compression):
 * vehicle: DOFs ``d`` with state ``s_v = (y, ẏ, ÿ)``; axle ``i`` has the DOF ``d_i``, tyre stiffness
   ``K_t``, damping ``C_t``, ``h = K_t + A_C C_t`` and static load ``P`` (a moving-force vehicle has
   no DOF: its axles always press with ``P``);
-* road force of a tyre ``q = K_t r + C_t ṙ`` (``r`` road height, ``ṙ = v dr/dx``);
+* road force of a tyre ``q = K_t r + C_t ṙ`` (``r`` road height, ``ṙ = u_i dr/dx`` with ``u_i`` the axle's
+  signed velocity along x: negative for a vehicle driving right to left);
 * ``m·s = m0 u + m1 v + m2 a`` and ``c·s = c0 u + c1 v + c2 a`` are the scheme's combinations of a
   state; ``x`` is the displacement at the scheme's θ-point (the step's end for Newmark).
 
@@ -83,10 +84,11 @@ Axles = namedtuple("Axles", "P kt ct h dof Q Rv V load has_load")
 accelerating, m and rad) and ``has_load`` whether it is not zero. A moving force has no vehicle DOF and
 an empty ``dof``."""
 
-Path = namedtuple("Path", "X road_index road_weight speeds first_coupled")
+Path = namedtuple("Path", "X road_index road_weight velocities first_coupled")
 """Axle positions ``X`` (n_t, n_axles) in m, road interpolation (interval, weight) per step and axle,
-the vehicle's speed at every step ``speeds`` (n_t,) in m/s and the first step that has an axle on the
-deck at its start or end."""
+every axle's signed velocity along x at every step ``velocities`` (n_t, n_axles) in m/s (negative for a
+vehicle driving right to left; the axles of one vehicle share it) and the first step that has an axle
+on the deck at its start or end."""
 
 State = namedtuple("State", "bridge vehicle contact q")
 """At the current step, profile index last: ``bridge`` (3, n_modes, n_p) = (η, η̇, η̈); ``vehicle``
@@ -378,7 +380,7 @@ def coupled_step(p0, p1, t, coupled, scheme, deck, axles, path, heights, slopes,
     A_M, A_C, m, c, w0, w1, L0, L1 = scheme
     P, kt, ct, h, dof, Q, Rv, V, vehicle_load, has_load = axles
     length, le, inv_D, modal_damping, dof_modes, residual_flexibility, _, _, has_residual = deck
-    X, road_index, road_weight, speeds, first_coupled = path
+    X, road_index, road_weight, velocities, first_coupled = path
     element, shape, psi, psi0, G, R, A, A_inv, B1, B1_inv, correction, load_shape, vehicle_static = g
     xs, zb, proj_x, proj_z, b, F, xf, zv, F1, delta, r1, q1, w_deck, lifted, column, loads, contact_column, system, _ = w
     bridge, vehicle, on, q0 = state
@@ -404,7 +406,7 @@ def coupled_step(p0, p1, t, coupled, scheme, deck, axles, path, heights, slopes,
             j = uint64(road_index[t + 1, i])  # unsigned: no negative-index check in the profile loop
             h0, h1, s0, s1 = heights[j], heights[j + uint64(1)], slopes[j], slopes[j + uint64(1)]
             wgt = road_weight[t + 1, i]
-            k_t, c_v = kt[i], ct[i] * speeds[t + 1]
+            k_t, c_v = kt[i], ct[i] * velocities[t + 1, i]     # ṙ = u_i dr/dx, u_i signed
             for p in range(p0, p1):
                 r = h0[p] + (h1[p] - h0[p]) * wgt
                 r1[i, p] = r

@@ -76,7 +76,10 @@ def first_coupled_step(bridge_length: float, X: np.ndarray) -> int:
 @dataclass(eq=False)
 class Crossing:
     """What every march of one crossing shares: the modal basis, the vehicle and its scheme tables, the
-    time grid, the axle positions ``X`` (n_t, n_axles) in m and the road's interpolation at them."""
+    time grid, the axle positions ``X`` (n_t, n_axles) in m and the road's interpolation at them; for an
+    event of several vehicles (:mod:`engine.traffic`) ``vehicle`` is their combined system, ``speed``,
+    ``acceleration`` and ``front`` those of its first vehicle and ``axle_velocities`` (n_t, n_axles)
+    every axle's signed velocity (m/s)."""
 
     basis: ModalBasis
     vehicle: Vehicle
@@ -90,6 +93,7 @@ class Crossing:
     road_index: np.ndarray
     road_weight: np.ndarray
     first_coupled: int
+    axle_velocities: np.ndarray | None = None
 
     @property
     def integrator(self) -> Integrator:
@@ -97,10 +101,18 @@ class Crossing:
 
     @property
     def speeds(self) -> np.ndarray:
-        """(n_t,) the vehicle's speed (m/s) at every step."""
+        """(n_t,) the vehicle's speed (m/s) at every step (one vehicle driving towards +x)."""
         if self.acceleration == 0.0:
             return np.full(len(self.time), self.speed)
         return self.speed + self.acceleration * self.time
+
+    @property
+    def velocities(self) -> np.ndarray:
+        """(n_t, n_axles) every axle's signed velocity along x (m/s) at every step: ``axle_velocities`` when
+        given (an event of several vehicles, :mod:`engine.traffic`), else :attr:`speeds` for every axle."""
+        if self.axle_velocities is not None:
+            return self.axle_velocities
+        return np.ascontiguousarray(np.repeat(self.speeds[:, None], self.X.shape[1], axis=1))
 
     @property
     def n_t(self) -> int:
@@ -144,7 +156,7 @@ def _kernel_inputs(c: Crossing):
                        b.dof_modes, b.residual_flexibility, b.residual_moments, b.residual_deflections,
                        not b.complete)
     axles = kernel.Axles(v.P, v.kt, v.ct, v.h, v.dof, v.Q, v.Rv, v.V, v.load, bool(np.any(v.load != 0.0)))
-    path = kernel.Path(c.X, c.road_index.astype(np.int64), c.road_weight, c.speeds, c.first_coupled)
+    path = kernel.Path(c.X, c.road_index.astype(np.int64), c.road_weight, c.velocities, c.first_coupled)
     return scheme, deck, axles, path
 
 
@@ -228,7 +240,7 @@ def _start(t, deck, axles, path, heights, slopes, state, psi):
         for p in range(state.q.shape[1]):
             r = heights[j, p] + (heights[j + 1, p] - heights[j, p]) * wgt
             s = slopes[j, p] + (slopes[j + 1, p] - slopes[j, p]) * wgt
-            state.q[i, p] = axles.kt[i] * r + axles.ct[i] * (path.speeds[t] * s)
+            state.q[i, p] = axles.kt[i] * r + axles.ct[i] * (path.velocities[t, i] * s)
 
 
 def start_forces(c: Crossing, state) -> np.ndarray:
