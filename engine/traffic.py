@@ -470,24 +470,16 @@ def run_event(event: Event, n_profiles: int = 1) -> EventRun:
     return EventRun(event, model, road, static, factors, result, envelope, _time.perf_counter() - start)
 
 
-def vehicle_reports(run: EventRun, profile: int = 0) -> list[dict]:
-    """Per vehicle of ``run``: name, direction, speed (km/h), acceleration (m/s²), entry, and per axle its
-    static load, smallest and largest total contact force (N) and lift-off intervals (the objects of
-    :func:`engine.simulate.lift_off_intervals`) for profile ``profile``."""
-    from .simulate import lift_off_intervals
 
-    r = run.result
-    intervals = lift_off_intervals(r, profile)
-    out = []
-    for ev, m, axles in zip(run.event.vehicles, run.event.motions, run.convoy.axle_ranges):
-        forces = r.contact_forces[profile][:, axles]
-        out.append({
-            "name": ev.name, "vehicle": ev.vehicle.name, "direction": ev.direction, "speed_kmh": ev.speed_kmh,
-            "acceleration_m_s2": ev.acceleration, "entry_position_m": m.x0, "time_offset_s": ev.time_offset,
-            "axles": [{"axle": i + 1, "offset_m": float(ev.vehicle.axle_offsets[i]),
-                       "static_load_n": float(ev.vehicle.static_loads[i]),
-                       "min_total_force": float(forces[:, i].min()), "max_total_force": float(forces[:, i].max()),
-                       "loss_of_contact": bool(forces[:, i].min() <= 0.0),
-                       "lift_off": intervals[axles.start + i]} for i in range(ev.vehicle.n_axles)],
-        })
-    return out
+def run_estimate(event: Event, n_profiles: int = 1):
+    """Memory and time of :func:`run_event` (:class:`engine.limits.Estimate`), from the event's settings only:
+    its time grid, road and every per-step output of the combined axles and DOFs."""
+    from .limits import OVERHEAD, ROAD_SPACING, SECONDS_PER_PROFILE_STEP, SECONDS_PER_STEP, Estimate, model_dofs
+
+    nodes, dofs = model_dofs(event.bridge)
+    steps, convoy = float(event.n_steps), event.convoy
+    lo, hi = event.road_extent()
+    per_step = 3 * convoy.n_axles + 2 + nodes + n_profiles * (3 * nodes + 6 * convoy.n_axles + 2 * convoy.n_dof)
+    floats = steps * per_step + (hi - lo) / ROAD_SPACING * n_profiles * 6 + 8.0 * dofs * nodes
+    what = f"this event ({steps:.3g} steps of {event.dt:g} s, {len(event.vehicles)} vehicles)"
+    return Estimate(what, OVERHEAD * 8.0 * floats, steps * (SECONDS_PER_STEP + SECONDS_PER_PROFILE_STEP * n_profiles))

@@ -84,6 +84,10 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--rrd", metavar="FILE.rrd", help="write a rerun recording (histories, 3D beam, factors)")
     run.add_argument("--allow-coarse", action="store_true",
                      help="accept a time step in which the vehicle moves more than one element")
+    run.add_argument("--scenario", metavar="PRESET|FILE.toml",
+                     help="several vehicles in one event, from a scenario preset (" + ", ".join(_scenario_names())
+                          + ") or TOML file with [[vehicles]] tables; the file sets the bridge, the vehicles, the "
+                            "road and the solver (docs/model.md §4.3)")
     memory_option(run)
 
     from . import studies
@@ -123,6 +127,45 @@ def build_parser() -> argparse.ArgumentParser:
                          help="folder for saved recordings (default %(default)s)")
     solver_options(explore)
     return parser
+
+
+def _scenario_names() -> list[str]:
+    from engine.event_file import scenario_names
+
+    return scenario_names()
+
+
+SCENARIO_SETS = ("bridge", "support_stiffness", "rotational_stiffness", "damage", "vehicle", "speed", "acceleration",
+                 "roughness", "seed", "profile", "bump", "ramp", "shape_at", "approach", "dt", "integrator", "theta",
+                 "modes", "contact")
+
+
+def _event(args: argparse.Namespace):
+    """The :class:`engine.traffic.Event` of ``--scenario``; an option the scenario file sets is an error."""
+    from engine import limits
+    from engine.event_file import load_event
+    from engine.traffic import run_estimate
+
+    defaults = vars(build_parser().parse_args(["run"]))
+    for name in SCENARIO_SETS:
+        if getattr(args, name) != defaults[name]:
+            option = name.replace("_", "-")
+            raise InputError(f"{option}: --{option} does not apply with --scenario (the scenario file sets it)")
+    event = load_event(args.scenario)
+    if args.allow_coarse:
+        import dataclasses
+
+        event = dataclasses.replace(event, allow_coarse=True)
+    budget = max_memory(args)
+    model, estimate = limits.model_estimate(event.bridge), run_estimate(event)
+    limits.check_memory(model, budget)
+    limits.check_memory(estimate, budget)
+    announce_long(model.seconds + estimate.seconds, "this run")
+    from engine.modal import mode_count
+    from engine.reuse import shared_model
+
+    mode_count(shared_model(event.bridge), event.modes, event.dt)
+    return event
 
 
 def _scenario(args: argparse.Namespace):
@@ -227,21 +270,29 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     from . import report
 
-    scenario = _scenario(args)
+    event = _event(args) if args.scenario is not None else None
+    scenario = _scenario(args) if event is None else None
     out = _check_out(args.out)
     rrd = _check_rrd(args.rrd)
     warm_up()          # load the compiled kernel (compile it, the first time) before the job's clock starts
-    run = run_scenario(scenario)
-    data = report.run_dict(run)
+    if event is not None:
+        from engine.traffic import run_event
+
+        run = run_event(event)
+        data = report.event_dict(run)
+    else:
+        run = run_scenario(scenario)
+        data = report.run_dict(run)
     if out is not None:
         report.write_histories(run, out)
         data["out"] = str(out)
     if rrd is not None:
-        from .recording import save_run_recording
+        from .recording import save_event_recording, save_run_recording
 
-        save_run_recording(run, rrd)
+        (save_run_recording if event is None else save_event_recording)(run, rrd)
         data["rrd"] = str(rrd)
-    print(json.dumps(data, indent=2) if args.json else report.run_text(data))
+    text = report.run_text if event is None else report.event_text
+    print(json.dumps(data, indent=2) if args.json else text(data))
     return 0
 
 

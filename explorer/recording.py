@@ -200,27 +200,31 @@ def log_moments(rec: rr.RecordingStream, run: ScenarioRun, profile: int = 0) -> 
 def log_contact(rec: rr.RecordingStream, run: ScenarioRun, profile: int = 0) -> None:
     """Total contact force per axle (N, compression positive) and the loss-of-contact instants (force <= 0)."""
     r = run.result
-    steps = np.arange(len(r.time))
     for i in range(r.contact_forces.shape[2]):
-        base = f"/contact/axle{i + 1}"
-        force = r.contact_forces[profile, :, i]
-        color = AXLE_COLORS[i % len(AXLE_COLORS)]
-        rec.log(f"{base}/total", rr.SeriesLines(names=f"axle {i + 1}", colors=color, widths=1.5), static=True)
-        _scalars(rec, f"{base}/total", r.time, steps, force)
-        lost = force <= 0.0
-        if not np.any(lost):
-            continue
-        rec.log(f"{base}/loss_of_contact", rr.SeriesPoints(names=f"axle {i + 1} loss of contact", markers="cross",
-                                                           marker_sizes=5.0, colors=(214, 39, 40)), static=True)
-        _scalars(rec, f"{base}/loss_of_contact", r.time[lost], steps[lost], force[lost])
-        starts = np.nonzero(lost & ~np.concatenate([[False], lost[:-1]]))[0]
-        ends = np.nonzero(~lost & np.concatenate([[False], lost[:-1]]))[0]
-        for k, level, verb in [(k, "WARN", "loses") for k in starts] + [(k, "INFO", "regains") for k in ends]:
-            _set_time(rec, r.time[k], k)
-            rec.log("/events", rr.TextLog(
-                f"axle {i + 1} {verb} contact at t = {r.time[k]:.3f} s, x = {r.axle_positions[k, i]:.2f} m "
-                f"(total force {force[k] / 1e3:.2f} kN)", level=level))
+        _log_axle_contact(rec, r, profile, i, f"/contact/axle{i + 1}", f"axle {i + 1}", AXLE_COLORS[i % len(AXLE_COLORS)])
     rec.reset_time()
+
+
+def _log_axle_contact(rec: rr.RecordingStream, r, profile: int, i: int, base: str, label: str, color) -> None:
+    """Axle ``i``'s total contact force (N) at ``base/total``, its loss-of-contact markers at
+    ``base/loss_of_contact`` and the losses and regains of contact in ``/events``, named ``label``."""
+    steps = np.arange(len(r.time))
+    force = r.contact_forces[profile, :, i]
+    rec.log(f"{base}/total", rr.SeriesLines(names=label, colors=color, widths=1.5), static=True)
+    _scalars(rec, f"{base}/total", r.time, steps, force)
+    lost = force <= 0.0
+    if not np.any(lost):
+        return
+    rec.log(f"{base}/loss_of_contact", rr.SeriesPoints(names=f"{label} loss of contact", markers="cross",
+                                                       marker_sizes=5.0, colors=(214, 39, 40)), static=True)
+    _scalars(rec, f"{base}/loss_of_contact", r.time[lost], steps[lost], force[lost])
+    starts = np.nonzero(lost & ~np.concatenate([[False], lost[:-1]]))[0]
+    ends = np.nonzero(~lost & np.concatenate([[False], lost[:-1]]))[0]
+    for k, level, verb in [(k, "WARN", "loses") for k in starts] + [(k, "INFO", "regains") for k in ends]:
+        _set_time(rec, r.time[k], k)
+        rec.log("/events", rr.TextLog(
+            f"{label} {verb} contact at t = {r.time[k]:.3f} s, x = {r.axle_positions[k, i]:.2f} m "
+            f"(total force {force[k] / 1e3:.2f} kN)", level=level))
 
 
 def log_vehicle(rec: rr.RecordingStream, run: ScenarioRun, profile: int = 0) -> None:
@@ -232,11 +236,13 @@ def log_vehicle(rec: rr.RecordingStream, run: ScenarioRun, profile: int = 0) -> 
         _scalars(rec, f"/vehicle/{group}/{name}", r.time, steps, r.vehicle_displacements[profile, :, d])
 
 
-def log_beam(rec: rr.RecordingStream, run: ScenarioRun, profile: int = 0, fps: float = BEAM_FPS) -> None:
+def log_beam(rec: rr.RecordingStream, run: ScenarioRun, profile: int = 0, fps: float = BEAM_FPS,
+             labels: list[str] | None = None) -> None:
     """The deflected beam, the axles on it and its supports and sections in the 3D view ``/world``.
 
     Positions in m (x along the bridge from its left end, y across, z upward). The beam
-    entity carries a static ``Transform3D`` scale ``(1, 1, beam exaggeration)``.
+    entity carries a static ``Transform3D`` scale ``(1, 1, beam exaggeration)``. ``labels``: one per
+    axle (default its number).
     """
     r, model = run.result, run.model
     beam_scale, _ = view_scales(run, profile)
@@ -259,11 +265,10 @@ def log_beam(rec: rr.RecordingStream, run: ScenarioRun, profile: int = 0, fps: f
     rec.log("/world/beam/supports", rr.Points3D(np.column_stack([xs, np.zeros_like(xs), np.zeros_like(xs)]),
                                                 radii=rr.components.Radius.ui_points(6.0), colors=(90, 90, 90)),
             static=True)
-    labels = [s.name for s in model.sections]
     xc = np.array([s.x for s in model.sections])
     rec.log("/world/beam/sections", rr.Points3D(np.column_stack([xc, np.zeros_like(xc), np.zeros_like(xc)]),
                                                 radii=rr.components.Radius.ui_points(4.0), colors=(214, 39, 40),
-                                                labels=labels, show_labels=True), static=True)
+                                                labels=[s.name for s in model.sections], show_labels=True), static=True)
     # axles on the deflected deck (linear interpolation between nodes; 0 off the deck)
     axle_x = r.axle_positions[frames]                                        # (n_f, n_axles)
     n_axles = axle_x.shape[1]
@@ -272,7 +277,7 @@ def log_beam(rec: rr.RecordingStream, run: ScenarioRun, profile: int = 0, fps: f
     points = np.stack([axle_x, np.zeros_like(axle_x), axle_z], axis=-1).reshape(-1, 3)
     colors = [AXLE_COLORS[i % len(AXLE_COLORS)] for i in range(n_axles)]
     rec.log("/world/beam/axles", rr.Points3D.from_fields(radii=rr.components.Radius.ui_points(7.0), colors=colors,
-                                                         labels=[str(i + 1) for i in range(n_axles)]),
+                                                         labels=labels or [str(i + 1) for i in range(n_axles)]),
             static=True)
     rec.send_columns("/world/beam/axles", indexes=indexes,
                      columns=rr.Points3D.columns(positions=points).partition(np.full(n_f, n_axles)))
@@ -434,3 +439,95 @@ def save_run_recording(run: ScenarioRun, path, profile: int = 0, note: str | Non
     sc = run.scenario
     name = f"{sc.vehicle.name} on {sc.bridge.name} at {sc.speed_kmh:.2f} km/h"
     return write_recording(path, blueprints.run_blueprint(run), lambda rec: log_run(rec, run, profile, note), name)
+
+
+# ---------------------------------------------------------------------------
+# events of several vehicles (engine.traffic)
+# ---------------------------------------------------------------------------
+def event_vehicle_paths(run) -> list[str]:
+    """The entity-path part naming each vehicle of an :class:`~engine.traffic.EventRun`:
+    ``<k>_<name>`` (k from 1, the name made path-safe)."""
+    return [f"{k + 1}_{_safe(v.name)}" for k, v in enumerate(run.event.vehicles)]
+
+
+def log_event_contact(rec: rr.RecordingStream, run, profile: int = 0) -> None:
+    """Every vehicle's axle forces (N, compression positive) at ``/contact/<vehicle>/axle<i>/total`` and
+    ``.../loss_of_contact`` (:func:`event_vehicle_paths`), axles numbered within their vehicle."""
+    r = run.result
+    for k, (part, v, axles) in enumerate(zip(event_vehicle_paths(run), run.event.vehicles, run.convoy.axle_ranges)):
+        for i in range(axles.start, axles.stop):
+            j = i - axles.start
+            _log_axle_contact(rec, r, profile, i, f"/contact/{part}/axle{j + 1}", f"{v.name} axle {j + 1}",
+                              AXLE_COLORS[(k * 3 + j) % len(AXLE_COLORS)])
+    rec.reset_time()
+
+
+def log_event_vehicles(rec: rr.RecordingStream, run, profile: int = 0) -> None:
+    """Every vehicle's DOFs at ``/vehicle/displacement/<vehicle>/<dof>`` (m, upward) and
+    ``/vehicle/pitch/<vehicle>/<dof>`` (rad, its front up)."""
+    r = run.result
+    steps = np.arange(len(r.time))
+    for part, v, dofs in zip(event_vehicle_paths(run), run.event.vehicles, run.convoy.dof_ranges):
+        for d, (group, name) in enumerate(vehicle_dof_names(v.vehicle)):
+            path = f"/vehicle/{group}/{part}/{name}"
+            rec.log(path, rr.SeriesLines(names=f"{v.name} {name}"), static=True)
+            _scalars(rec, path, r.time, steps, r.vehicle_displacements[profile, :, dofs.start + d])
+
+
+def event_summary_markdown(run, profile: int = 0) -> str:
+    """Markdown text of the event, its vehicles, the factors, the sections and every axle's contact minimum."""
+    ev, f, r = run.event, run.factors, run.result
+    beam_scale, road_scale = view_scales(run, profile)
+    lines = [f"# {ev.name}: {len(ev.vehicles)} vehicles on {ev.bridge.name}", "",
+             f"Road: {ev.road.describe()}.  ",
+             f"{r.n_steps} steps of {ev.dt:g} s ({ev.integrator}), approach {ev.approach:g} m; static reference: "
+             f"{'crawl' if ev.single else 'the static loads along the event'}.", "",
+             "| vehicle | model | direction | speed (km/h) | acceleration (m/s²) | front at t = 0 (m) |",
+             "|---|---|---|---|---|---|",
+             *[f"| {v.name} | {v.vehicle.name} | {v.direction} | {v.speed_kmh:.2f} | {v.acceleration:g} | {m.x0:.2f} |"
+               for v, m in zip(ev.vehicles, ev.motions)], "",
+             "## Amplification factors", "", "| factor | value |", "|---|---|",
+             *[f"| {name} | {float(v[profile]):.4f} |" for name, v in f.values.items()], "",
+             "## Reference sections", "",
+             "| section | kind | x (m) | static max (kN·m) | total max (kN·m) | max deflection (mm) |",
+             "|---|---|---|---|---|---|",
+             *[f"| {name} | {s.section.kind} | {s.section.x:.2f} | {s.static_max_moment / 1e3:.1f} | "
+               f"{float(s.total_max_moment[profile]) / 1e3:.1f} | {float(s.max_deflection[profile]) * 1e3:.3f} |"
+               for name, s in f.sections.items()], "",
+             "## Contact", "", "| vehicle | axle | static load (kN) | min total force (kN) |", "|---|---|---|---|"]
+    for v, axles in zip(ev.vehicles, run.convoy.axle_ranges):
+        for j, i in enumerate(range(axles.start, axles.stop)):
+            c = float(f.min_contact_force[profile][i])
+            lines.append(f"| {v.name} | {j + 1} | {r.static_loads[i] / 1e3:.1f} | {c / 1e3:.2f}"
+                         f"{' **loss of contact**' if c <= 0 else ''} |")
+    lines += ["", "## 3D view", "",
+              f"Vertical exaggeration: beam ×{beam_scale:g}, road ×{road_scale:g}. Axles labelled "
+              "<vehicle>.<axle>; stored values are true metres, moments in N·m (sagging positive), forces in N."]
+    return "\n".join(lines)
+
+
+def log_event(rec: rr.RecordingStream, run, profile: int = 0) -> None:
+    """Log profile ``profile`` of an :class:`~engine.traffic.EventRun` to ``rec``: the paths of :func:`log_run`
+    with the contact forces and vehicle DOFs under paths that name the vehicle, every vehicle's axles on the
+    beam and the road."""
+    _check_profile(run, profile)
+    rec.log("/factors", rr.AnyValues(**{name: float(v[profile]) for name, v in run.factors.values.items()}),
+            static=True)
+    rec.log("/summary", rr.TextDocument(event_summary_markdown(run, profile), media_type=rr.MediaType.MARKDOWN),
+            static=True)
+    log_moments(rec, run, profile)
+    log_shear(rec, run, profile)
+    log_event_contact(rec, run, profile)
+    log_event_vehicles(rec, run, profile)
+    labels = [f"{k + 1}.{j + 1}" for k, v in enumerate(run.event.vehicles) for j in range(v.vehicle.n_axles)]
+    log_beam(rec, run, profile, labels=labels)
+    log_road(rec, run, profile)
+
+
+def save_event_recording(run, path, profile: int = 0) -> Path:
+    """Save an event of several vehicles (:func:`engine.traffic.run_event`) as a rerun recording at ``path``
+    (``.rrd``, written atomically as :func:`save_run_recording`), holding what :func:`log_event` logs and the
+    single run's blueprint."""
+    _check_profile(run, profile)
+    return write_recording(path, blueprints.run_blueprint(run), lambda rec: log_event(rec, run, profile),
+                           f"{run.event.name} on {run.event.bridge.name}")

@@ -73,6 +73,20 @@ def run_dict(run) -> dict:
         },
         "factors": {name: float(values[0]) for name, values in f.values.items()},
         **_allowances_dict(run.model, sc.vehicle),
+        **_results_dict(run.model, f, run.result, sc.contact),
+        "vehicle": _vehicle_dict(sc.vehicle),
+        "vehicles": None if run.result is None else [
+            _event_vehicle_dict(run.result, sc.vehicle.name, sc.vehicle, "left-to-right", sc.speed_kmh, sc.acceleration,
+                                -sc.approach, None, slice(0, sc.vehicle.n_axles))],
+        "elapsed_s": run.elapsed_s,
+    }
+    return data
+
+
+def _results_dict(model, f, result, contact: str) -> dict:
+    """The keys of a run's results (profile 0): ``sections``, ``shear``, ``max_total_sagging``/``hogging``,
+    ``contact`` (every axle in order) and ``bridge``."""
+    return {
         "sections": {
             name: {"x": s.section.x, "kind": s.section.kind, "static_max_moment": s.static_max_moment,
                    "total_max_moment": float(s.total_max_moment[0]), "max_deflection": float(s.max_deflection[0]),
@@ -88,17 +102,88 @@ def run_dict(run) -> dict:
         "max_total_sagging": {"value": float(f.max_total_sagging[0]), "x": float(f.max_total_sagging_x[0])},
         "max_total_hogging": {"value": float(f.max_total_hogging[0]), "x": float(f.max_total_hogging_x[0])},
         "contact": {
-            "model": sc.contact,
+            "model": contact,
             "min_total_force": [float(c) for c in f.min_contact_force[0]],
             "loss_of_contact": bool(np.any(f.min_contact_force[0] <= 0.0)),
-            "lift_off": lift_off_intervals(run.result) if run.result is not None else None,
-            "unsettled_steps": int(run.result.unsettled_steps[0]) if run.result is not None else None,
+            "lift_off": lift_off_intervals(result) if result is not None else None,
+            "unsettled_steps": int(result.unsettled_steps[0]) if result is not None else None,
         },
-        "bridge": _bridge_dict(run.model) | ({"modes_integrated": run.result.n_modes} if run.result is not None else {}),
-        "vehicle": _vehicle_dict(sc.vehicle),
-        "elapsed_s": run.elapsed_s,
+        "bridge": _bridge_dict(model) | ({"modes_integrated": result.n_modes} if result is not None else {}),
     }
+
+
+def _event_vehicle_dict(result, name: str, vehicle, direction: str, speed_kmh: float, acceleration: float,
+                        entry_position: float, time_offset: float | None, axles: slice, profile: int = 0) -> dict:
+    """One vehicle of a run's ``vehicles`` list: its name and model, direction, speed (km/h), acceleration
+    (m/s²), front axle at t = 0 (m) and time offset (s, or None), and per axle its offset (m), static load,
+    smallest and largest total contact force (N) and lift-off intervals (the objects of ``contact.lift_off``)."""
+    intervals = lift_off_intervals(result, profile)[axles]
+    forces = result.contact_forces[profile][:, axles]
+    return {
+        "name": name, "vehicle": vehicle.name, "direction": direction, "speed_kmh": float(speed_kmh),
+        "acceleration_m_s2": float(acceleration), "entry_position_m": float(entry_position),
+        "time_offset_s": None if time_offset is None else float(time_offset),
+        "axles": [{"axle": i + 1, "offset_m": float(vehicle.axle_offsets[i]),
+                   "static_load_n": float(vehicle.static_loads[i]),
+                   "min_total_force": float(forces[:, i].min()), "max_total_force": float(forces[:, i].max()),
+                   "loss_of_contact": bool(forces[:, i].min() <= 0.0), "lift_off": intervals[i]}
+                  for i in range(vehicle.n_axles)],
+    }
+
+
+def event_dict(run) -> dict:
+    """The JSON object of ``vbi run --scenario … --json`` for profile 0 of an :class:`~engine.traffic.EventRun`:
+    the keys of :func:`run_dict` (``scenario`` describes the event, its ``vehicle``/``speed_kmh``/
+    ``acceleration_m_s2`` those of the first vehicle; ``vehicle`` is the first vehicle; ``contact`` lists every
+    axle of the event in order) and ``vehicles``, one entry per vehicle."""
+    ev, f, r = run.event, run.factors, run.result
+    first = ev.vehicles[0]
+    data = {
+        "scenario": {
+            "name": ev.name, "bridge": ev.bridge.name, "vehicle": first.vehicle.name, "speed_kmh": first.speed_kmh,
+            "speed_m_s": first.speed, "road": ev.road.describe(), "approach_m": ev.approach,
+            "integrator": ev.integrator, "dt_s": ev.dt, "theta": ev.theta if ev.integrator == "wilson" else None,
+            "modes": ev.modes, "contact": ev.contact, "acceleration_m_s2": first.acceleration,
+            "n_steps": r.n_steps, "n_vehicles": len(ev.vehicles),
+            "static_reference": "crawl" if ev.single else "event trajectory",
+        },
+        "factors": {name: float(values[0]) for name, values in f.values.items()},
+        **_allowances_dict(run.model, run.convoy),
+    }
+    data.update(_results_dict(run.model, f, r, ev.contact))
+    data["vehicle"] = _vehicle_dict(first.vehicle)
+    data["vehicles"] = [
+        _event_vehicle_dict(r, v.name, v.vehicle, v.direction, v.speed_kmh, v.acceleration, m.x0, v.time_offset, axles)
+        for v, m, axles in zip(ev.vehicles, ev.motions, run.convoy.axle_ranges)]
+    data["elapsed_s"] = run.elapsed_s
     return data
+
+
+def event_text(data: dict) -> str:
+    """Readable text of :func:`event_dict`'s object."""
+    sc = data["scenario"]
+    lines = [f"{sc['name']}: {sc['n_vehicles']} vehicle(s) on {sc['bridge']}, road: {sc['road']}",
+             f"  {sc['n_steps']} steps of {sc['dt_s']:g} s ({sc['integrator']}), approach {sc['approach_m']:g} m, "
+             f"{_modes_text(data)}, {sc['contact']} tyres; static reference: {sc['static_reference']}"]
+    for k, v in enumerate(data["vehicles"]):
+        entry = (f"front axle at x = {v['entry_position_m']:g} m at t = 0" if v["time_offset_s"] is None or
+                 v["time_offset_s"] == 0 else f"{v['time_offset_s']:g} s after the start (x = {v['entry_position_m']:g} m at t = 0)")
+        accel = f", accelerating at {v['acceleration_m_s2']:g} m/s²" if v["acceleration_m_s2"] > 0 else \
+            (f", braking at {-v['acceleration_m_s2']:g} m/s²" if v["acceleration_m_s2"] < 0 else "")
+        lines.append(f"  vehicle {k + 1} {v['name']} ({v['vehicle']}): {v['direction']} at {v['speed_kmh']:.1f} km/h"
+                     f"{accel}, {entry}")
+    body = run_text(data | {"scenario": sc | {"vehicle": "", "speed_kmh": 0.0}}).splitlines()
+    start = next(i for i, line in enumerate(body) if line.startswith("  section"))
+    stop = next(i for i, line in enumerate(body) if line.startswith("  min contact force"))
+    lines += [f"  bridge f (Hz): {_hz(data['bridge']['frequencies_hz'][:4])}", ""] + body[start:stop]
+    for k, v in enumerate(data["vehicles"]):
+        forces = ", ".join(f"axle {a['axle']} {a['min_total_force'] / 1e3:.1f} kN" for a in v["axles"])
+        flag = "  LOSS OF CONTACT" if any(a["loss_of_contact"] for a in v["axles"]) else ""
+        lines.append(f"  vehicle {k + 1} min contact force: {forces}{flag}")
+        if sc["contact"] == "unilateral":
+            lines.append(f"  vehicle {k + 1} " + _lift_off_text([a["lift_off"] for a in v["axles"]]))
+    lines += body[next(i for i, line in enumerate(body) if line.startswith("  min contact force")) + 1:]
+    return "\n".join(line for line in lines if not line.startswith("  lift-off:"))
 
 
 def _hz(values) -> str:
@@ -213,15 +298,16 @@ def _lift_off_text(lift_off: list) -> str:
 def history_columns(run) -> dict[str, np.ndarray]:
     """Named 1-D columns of profile 0's time histories (SI units in the names)."""
     r = run.result
+    axles, dofs = _history_names(run)
     columns: dict[str, np.ndarray] = {"time_s": r.time, "front_x_m": r.front_position}
-    for i in range(r.axle_positions.shape[1]):
-        columns[f"axle{i + 1}_x_m"] = r.axle_positions[:, i]
-        columns[f"axle{i + 1}_road_m"] = r.road_heights[0, :, i]
-        columns[f"axle{i + 1}_contact_N"] = r.contact_forces[0, :, i]
-        columns[f"axle{i + 1}_in_contact"] = r.in_contact[0, :, i].astype(float)
-        columns[f"axle{i + 1}_compression_m"] = r.compression[0, :, i]
-    for d in range(r.vehicle_displacements.shape[2]):
-        columns[f"vehicle_dof{d + 1}"] = r.vehicle_displacements[0, :, d]
+    for i, axle in enumerate(axles):
+        columns[f"{axle}_x_m"] = r.axle_positions[:, i]
+        columns[f"{axle}_road_m"] = r.road_heights[0, :, i]
+        columns[f"{axle}_contact_N"] = r.contact_forces[0, :, i]
+        columns[f"{axle}_in_contact"] = r.in_contact[0, :, i].astype(float)
+        columns[f"{axle}_compression_m"] = r.compression[0, :, i]
+    for d, dof in enumerate(dofs):
+        columns[dof] = r.vehicle_displacements[0, :, d]
     for j, x in enumerate(r.x_nodes):
         columns[f"moment_N_m_x{x:g}"] = r.moments[0, :, j]
     for j, x in enumerate(r.x_nodes):
@@ -233,6 +319,20 @@ def history_columns(run) -> dict[str, np.ndarray]:
     for j, x in enumerate(r.x_nodes):
         columns[f"static_shear_N_x{x:g}"] = r.static_shears[:, j]
     return columns
+
+
+def _history_names(run) -> tuple[list[str], list[str]]:
+    """Column stems of every axle and vehicle DOF: ``axle<i>`` and ``vehicle_dof<d>`` for one vehicle,
+    ``vehicle<k>_axle<i>`` and ``vehicle<k>_dof<d>`` (numbered within vehicle k) for an event
+    (:class:`~engine.traffic.EventRun`)."""
+    convoy = getattr(run, "convoy", None)
+    if convoy is None:
+        r = run.result
+        return ([f"axle{i + 1}" for i in range(r.axle_positions.shape[1])],
+                [f"vehicle_dof{d + 1}" for d in range(r.vehicle_displacements.shape[2])])
+    axles = [f"vehicle{k + 1}_axle{i + 1}" for k, v in enumerate(convoy.members) for i in range(v.n_axles)]
+    dofs = [f"vehicle{k + 1}_dof{d + 1}" for k, v in enumerate(convoy.members) for d in range(v.n_dof)]
+    return axles, dofs
 
 
 def write_histories(run, path: Path) -> None:
