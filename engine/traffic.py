@@ -6,7 +6,7 @@ and entry: the position of its front axle at t = 0 (``entry_position``, m; x = 0
 end) or a ``time_offset`` (s) at which its front axle is at the start of its own approach —
 ``-approach`` for a vehicle driving left to right, ``L + approach`` for one driving right to left.
 
-The coupled system (docs/model.md §4.3) puts the vehicles' DOFs side by side (:class:`Convoy`:
+The coupled system (docs/model.md §4.4) puts the vehicles' DOFs side by side (:class:`Convoy`:
 block-diagonal matrices, each vehicle's axles numbered after the previous vehicle's); every axle has
 its own position ``x_i(t)`` and signed velocity ``u_i`` along x (``ṙ_i = u_i·dr/dx``: a right-to-left
 axle has ``u_i = −|v|``), and all of them load the same deck through the kernel of

@@ -87,7 +87,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--scenario", metavar="PRESET|FILE.toml",
                      help="several vehicles in one event, from a scenario preset (" + ", ".join(_scenario_names())
                           + ") or TOML file with [[vehicles]] tables; the file sets the bridge, the vehicles, the "
-                            "road and the solver (docs/model.md §4.3)")
+                            "road and the solver (docs/model.md §4.4)")
     memory_option(run)
 
     from . import studies
