@@ -34,7 +34,7 @@ from pathlib import Path
 from typing import Any
 
 from .errors import InputError, check_input_file
-from .presets import _assets_dir, _check_keys, load_bridge, load_vehicle, read_toml
+from .presets import _assets_dir, load_bridge, load_vehicle, read_toml
 from .scenario import KMH, RoadSpec
 from .traffic import Event, EventVehicle
 from .validation import integer, number
@@ -86,7 +86,7 @@ def _relative(folder: Path, text: Any, field: str) -> str:
 def event_from_dict(data: dict[str, Any], folder: Path = Path("."), default_name: str = "event") -> Event:
     """Build an :class:`Event` from a scenario TOML table (keys of the module docstring); ``folder`` resolves
     relative file names."""
-    _keys(data, SCENARIO_KEYS, SCENARIO_OPTIONAL, "")
+    _keys(data, SCENARIO_KEYS, SCENARIO_OPTIONAL)
     bridge = load_bridge(_relative(folder, data["bridge"], "bridge"))
     tables = data["vehicles"]
     if not isinstance(tables, list) or not tables or not all(isinstance(t, dict) for t in tables):
@@ -112,17 +112,19 @@ def event_from_dict(data: dict[str, Any], folder: Path = Path("."), default_name
                  name=str(data.get("name", default_name)), **settings)
 
 
-def _keys(table: dict[str, Any], required: tuple[str, ...], optional: tuple[str, ...], where: str) -> None:
-    """:func:`engine.presets._check_keys` without a location prefix when ``where`` is empty."""
-    try:
-        _check_keys("§", table, required, optional)
-    except InputError as exc:
-        text = str(exc).removeprefix("§: ")
-        raise InputError(f"{where}: {text}" if where else text) from None
+def _keys(table: dict[str, Any], required: tuple[str, ...], optional: tuple[str, ...]) -> None:
+    """An unknown or a missing key of ``table`` is an :class:`InputError`, worded as
+    :func:`engine.presets.load_bridge`'s (the caller prefixes where it is)."""
+    unknown = [k for k in table if k not in required and k not in optional]
+    missing = [k for k in required if k not in table]
+    if unknown:
+        raise InputError(f"unknown key {unknown[0]!r} (allowed: {', '.join(required + optional)})")
+    if missing:
+        raise InputError(f"missing key {missing[0]!r}")
 
 
 def _event_vehicle(table: dict[str, Any], folder: Path) -> EventVehicle:
-    _keys(table, VEHICLE_KEYS, VEHICLE_OPTIONAL, "")
+    _keys(table, VEHICLE_KEYS, VEHICLE_OPTIONAL)
     if ("preset" in table) == ("file" in table):
         raise InputError("preset: give either preset or file (a vehicle TOML file), not both or neither")
     source = table.get("preset", table.get("file"))
@@ -142,7 +144,7 @@ def _road(table: Any, folder: Path) -> RoadSpec:
     if not isinstance(table, dict):
         raise InputError(f"road: must be a [road] table, got {table!r}")
     try:
-        _keys(table, (), ROAD_OPTIONAL, "")
+        _keys(table, (), ROAD_OPTIONAL)
         kind = table.get("kind", "file" if "file" in table else "iso8608")
         values: dict[str, Any] = {"kind": kind}
         if "roughness" in table:

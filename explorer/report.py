@@ -172,18 +172,14 @@ def event_text(data: dict) -> str:
             (f", braking at {-v['acceleration_m_s2']:g} m/s²" if v["acceleration_m_s2"] < 0 else "")
         lines.append(f"  vehicle {k + 1} {v['name']} ({v['vehicle']}): {v['direction']} at {v['speed_kmh']:.1f} km/h"
                      f"{accel}, {entry}")
-    body = run_text(data | {"scenario": sc | {"vehicle": "", "speed_kmh": 0.0}}).splitlines()
-    start = next(i for i, line in enumerate(body) if line.startswith("  section"))
-    stop = next(i for i, line in enumerate(body) if line.startswith("  min contact force"))
-    lines += [f"  bridge f (Hz): {_hz(data['bridge']['frequencies_hz'][:4])}", ""] + body[start:stop]
+    lines += [f"  bridge f (Hz): {_hz(data['bridge']['frequencies_hz'][:4])}", "", *_results_lines(data)]
     for k, v in enumerate(data["vehicles"]):
         forces = ", ".join(f"axle {a['axle']} {a['min_total_force'] / 1e3:.1f} kN" for a in v["axles"])
         flag = "  LOSS OF CONTACT" if any(a["loss_of_contact"] for a in v["axles"]) else ""
         lines.append(f"  vehicle {k + 1} min contact force: {forces}{flag}")
         if sc["contact"] == "unilateral":
             lines.append(f"  vehicle {k + 1} " + _lift_off_text([a["lift_off"] for a in v["axles"]]))
-    lines += body[next(i for i, line in enumerate(body) if line.startswith("  min contact force")) + 1:]
-    return "\n".join(line for line in lines if not line.startswith("  lift-off:"))
+    return "\n".join(lines + _files_lines(data))
 
 
 def _hz(values) -> str:
@@ -247,8 +243,20 @@ def run_text(data: dict) -> str:
         + (f", accelerating at {sc['acceleration_m_s2']:g} m/s²" if sc.get("acceleration_m_s2") else ""),
         f"  bridge f (Hz): {_hz(data['bridge']['frequencies_hz'][:4])};  vehicle f (Hz): {_hz(data['vehicle']['frequencies_hz'])}",
         "",
-        "  section  x [m]   static max [kN·m]   total max [kN·m]   max deflection [mm]",
+        *_results_lines(data),
     ]
+    contact = data["contact"]
+    forces = ", ".join(f"axle {i + 1} {c / 1e3:.1f} kN" for i, c in enumerate(contact["min_total_force"]))
+    flag = "  LOSS OF CONTACT" if contact["loss_of_contact"] else ""
+    lines.append(f"  min contact force: {forces}{flag}")
+    if contact["model"] == "unilateral":
+        lines.append("  " + _lift_off_text(contact["lift_off"]))
+    return "\n".join(lines + _files_lines(data))
+
+
+def _results_lines(data: dict) -> list[str]:
+    """The sections, factors beside the codes' allowances, shear and largest moments of a run's dict."""
+    lines = ["  section  x [m]   static max [kN·m]   total max [kN·m]   max deflection [mm]"]
     for name, s in data["sections"].items():
         lines.append(f"  {name:<7} {s['x']:6.2f}   {s['static_max_moment'] / 1e3:14.1f}   "
                      f"{s['total_max_moment'] / 1e3:14.1f}   {s['max_deflection'] * 1e3:16.2f}")
@@ -262,18 +270,17 @@ def run_text(data: dict) -> str:
     sag, hog = data["max_total_sagging"], data["max_total_hogging"]
     lines.append(f"  max total sagging {sag['value'] / 1e3:.1f} kN·m at x = {sag['x']:.2f} m;"
                  f" max total hogging {hog['value'] / 1e3:.1f} kN·m at x = {hog['x']:.2f} m")
-    contact = data["contact"]
-    forces = ", ".join(f"axle {i + 1} {c / 1e3:.1f} kN" for i, c in enumerate(contact["min_total_force"]))
-    flag = "  LOSS OF CONTACT" if contact["loss_of_contact"] else ""
-    lines.append(f"  min contact force: {forces}{flag}")
-    if contact["model"] == "unilateral":
-        lines.append("  " + _lift_off_text(contact["lift_off"]))
+    return lines
+
+
+def _files_lines(data: dict) -> list[str]:
+    """The files written and the time taken."""
+    lines = []
     if "out" in data:
         lines.append(f"  time histories written to {data['out']}")
     if "rrd" in data:
         lines.append(f"  rerun recording written to {data['rrd']} (open it with: rerun {data['rrd']})")
-    lines.append(f"  elapsed {data['elapsed_s']:.3f} s")
-    return "\n".join(lines)
+    return lines + [f"  elapsed {data['elapsed_s']:.3f} s"]
 
 
 def _modes_text(data: dict) -> str:

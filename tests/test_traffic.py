@@ -9,7 +9,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from engine.bridge import build_bridge_model
+from engine.bridge import Bridge, build_bridge_model
 from engine.dense import dense_march
 from engine.errors import InputError
 from engine.factors import static_envelope
@@ -119,21 +119,28 @@ def test_a_meeting_pair_with_mirrored_speeds_on_a_symmetric_bridge_is_symmetric(
         assert np.max(np.abs(dynamic)) > 1e3        # the bump does excite the trucks
 
 
-def test_the_dense_solver_equals_the_kernel_for_a_two_vehicle_event():
+@pytest.mark.parametrize("contact", ["bilateral", "unilateral"])
+def test_the_dense_solver_equals_the_kernel_for_a_two_vehicle_event(contact):
     truck = _braking_truck()
     a = EventVehicle(truck, 70 * KMH, entry_position=-8.0)
     b = EventVehicle(load_vehicle("5-axle"), 60 * KMH, direction="right-to-left", entry_position=20.0,
                      acceleration=-1.0)
-    event = Event(bridge=SS15, vehicles=(a, b), road=RoadSpec(roughness="C", seed=3), approach=8.0, modes="all")
-    model = build_bridge_model(SS15)
+    road = RoadSpec(roughness="C", seed=3) if contact == "bilateral" else \
+        RoadSpec(kind="bump", height=0.12, length=0.5, position=7.0)       # every axle jumps
+    small = Bridge(spans=(6.0, 6.0), element_length=1.0)                 # few DOFs: a well-conditioned dense solve
+    event = Event(bridge=small, vehicles=(a, b), road=road, approach=8.0, modes="all", contact=contact)
+    model = build_bridge_model(small)
     road = build_event_road(event)
     kernel_run = simulate_event(model, event, road)
     c = event_crossing(model, event, road)
-    dense = dense_march(model, event.convoy, c, road, event.make_integrator(), "bilateral",
+    dense = dense_march(model, event.convoy, c, road, event.make_integrator(), contact,
                         event.convoy.inertial_loads())
     for name in ("moments", "deflection", "shears", "contact_forces", "vehicle_displacements"):
         k, d = getattr(kernel_run, name), getattr(dense, name)
         assert np.max(np.abs(k - d)) <= 1e-9 * np.max(np.abs(d)), name
+    assert np.array_equal(kernel_run.in_contact, dense.in_contact)
+    if contact == "unilateral":
+        assert not kernel_run.in_contact[0, :, :2].all() and not kernel_run.in_contact[0, :, 2:].all()
 
 
 def test_positions_velocities_and_the_end_of_the_event():

@@ -156,6 +156,7 @@ def test_bad_scenario_fields_are_one_line_errors_and_nothing_is_written(capsys, 
     (["--scenario", "meeting-pair", "--speed", "50"], "speed: --speed does not apply with --scenario"),
     (["--scenario", "meeting-pair", "--bridge", "continuous-3x15"], "bridge: --bridge does not apply"),
     (["--scenario", "missing.toml"], "scenario: "),
+    (["--scenario", "meeting-pair", "--max-memory", "0.01"], "max-memory: "),
 ])
 def test_bad_scenario_options(capsys, argv, message):
     status, stdout, err = run_cli(capsys, "run", *argv)
