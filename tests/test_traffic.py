@@ -192,6 +192,22 @@ def test_the_static_reference_of_an_event():
     assert -envelope.moment_min[30] > -crawl.moment_min[30]
 
 
+def test_the_static_reference_of_trucks_never_together_on_the_deck_is_one_trucks_crawl():
+    # 3 s apart at 100 km/h: 83 m between the front axles, more than the 30 m bridge and the 14.1 m truck, so
+    # the event's static history is one truck's crawl twice over, at 100 km/h sampled finer than every step
+    model = build_bridge_model(load_bridge("continuous-2x15"))
+    truck = load_vehicle("5-axle")
+    pair = Event(bridge=model.bridge, vehicles=(EventVehicle(truck, 100 * KMH), EventVehicle(truck, 100 * KMH,
+                 time_offset=3.0)), road=RoadSpec(roughness="smooth"))
+    crawl, along = static_envelope(model, truck), event_static_envelope(model, pair)
+    for s in model.sections:
+        assert along.moment_max[s.node] == pytest.approx(crawl.moment_max[s.node], rel=1e-6)
+        assert along.moment_min[s.node] == pytest.approx(crawl.moment_min[s.node], rel=1e-6)
+    for node in (1, 29, 31, 59):                                       # next to the supports
+        assert along.shear_max[node] == pytest.approx(crawl.shear_max[node], rel=1e-6)
+        assert along.shear_min[node] == pytest.approx(crawl.shear_min[node], rel=1e-6)
+
+
 @pytest.mark.parametrize("change, field", [
     ({"direction": "up"}, "direction"),
     ({"entry_position": -10.0, "time_offset": 1.0}, "entry_position"),
