@@ -55,6 +55,9 @@ def build_parser() -> argparse.ArgumentParser:
                       "The static maxima are the largest static moments at the reference sections (mid-spans C1, "
                       "C2, ...; internal supports B1, ...) over every position of the vehicle.")
     scenario_options(info)
+    info.add_argument("--scenario", metavar="PRESET|FILE.toml",
+                      help="the bridge and vehicles of a scenario of several vehicles (as vbi run --scenario); the "
+                           "static maxima are those of the event's own trajectory")
     info.add_argument("--json", action="store_true", help="print one JSON object")
     memory_option(info)
 
@@ -253,6 +256,8 @@ def cmd_info(args: argparse.Namespace) -> int:
 
     from . import report
 
+    if args.scenario is not None:
+        return _info_event(args)
     bridge, vehicle = scenario_bridge(args), load_vehicle(args.vehicle)
     estimate = limits.model_estimate(bridge)
     limits.check_memory(estimate, max_memory(args))
@@ -260,6 +265,32 @@ def cmd_info(args: argparse.Namespace) -> int:
     model = build_bridge_model(bridge)
     static = static_envelope(model, vehicle)
     data = report.info_dict(model, vehicle, static)
+    print(json.dumps(data, indent=2) if args.json else report.info_text(data))
+    return 0
+
+
+def _info_event(args: argparse.Namespace) -> int:
+    """``vbi info --scenario``: the bridge, every vehicle and the static maxima of the event's static reference."""
+    from engine import limits
+    from engine.bridge import build_bridge_model
+    from engine.event_file import load_event
+    from engine.factors import static_envelope
+    from engine.traffic import event_static_envelope
+
+    from . import report
+
+    defaults = vars(build_parser().parse_args(["info"]))
+    for name in ("bridge", "support_stiffness", "rotational_stiffness", "damage", "vehicle"):
+        if getattr(args, name) != defaults[name]:
+            option = name.replace("_", "-")
+            raise InputError(f"{option}: --{option} does not apply with --scenario (the scenario file sets it)")
+    event = load_event(args.scenario)
+    estimate = limits.model_estimate(event.bridge)
+    limits.check_memory(estimate, max_memory(args))
+    announce_long(estimate.seconds, f"building {estimate.what}")
+    model = build_bridge_model(event.bridge)
+    static = static_envelope(model, event.vehicles[0].vehicle) if event.single else event_static_envelope(model, event)
+    data = report.event_info_dict(model, event, static)
     print(json.dumps(data, indent=2) if args.json else report.info_text(data))
     return 0
 

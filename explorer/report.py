@@ -197,18 +197,42 @@ def _supports_text(b: dict) -> str:
     return text
 
 
+def event_info_dict(model, event, static) -> dict:
+    """:func:`info_dict` of an event of several vehicles (:class:`~engine.traffic.Event`): ``vehicle`` is its
+    first vehicle, ``vehicles`` every vehicle (its ``_vehicle_dict`` with ``name``, ``vehicle``, ``direction``,
+    ``speed_kmh``, ``acceleration_m_s2``, ``entry_position_m``) and the static maxima those of the event's
+    static reference (docs/model.md §4.4)."""
+    data = info_dict(model, event.vehicles[0].vehicle, static) | _allowances_dict(model, event.convoy)
+    data["scenario"] = {"name": event.name, "static_reference": "crawl" if event.single else "event trajectory"}
+    data["vehicles"] = [_vehicle_dict(v.vehicle) | {"name": v.name, "vehicle": v.vehicle.name, "direction": v.direction,
+                                                   "speed_kmh": v.speed_kmh, "acceleration_m_s2": v.acceleration,
+                                                   "entry_position_m": m.x0}
+                        for v, m in zip(event.vehicles, event.motions)]
+    return data
+
+
+def _vehicle_lines(v: dict, label: str) -> list[str]:
+    return [f"{label} ({v['model']}): {v['n_axles']} axle(s), {v['n_dof']} DOF, "
+            f"static loads {', '.join(f'{p / 1e3:g}' for p in v['static_loads_n'])} kN",
+            f"        natural frequencies (Hz): {_hz(v['frequencies_hz'])}"]
+
+
 def info_text(data: dict) -> str:
-    b, v = data["bridge"], data["vehicle"]
+    """Readable text of :func:`info_dict`'s (or :func:`event_info_dict`'s) object."""
+    b = data["bridge"]
     lines = [
         f"bridge  {b['name']}: spans {' + '.join(f'{s:g}' for s in b['spans_m'])} m, {b['n_elements']} elements",
         f"        natural frequencies (Hz): {_hz(b['frequencies_hz'][:6])}",
         f"        supports: {_supports_text(b)}",
-        f"vehicle {v['name']} ({v['model']}): {v['n_axles']} axle(s), {v['n_dof']} DOF, "
-        f"static loads {', '.join(f'{p / 1e3:g}' for p in v['static_loads_n'])} kN",
-        f"        natural frequencies (Hz): {_hz(v['frequencies_hz'])}",
-        "",
-        "section  kind      x [m]   static max moment [kN·m]",
     ]
+    if "vehicles" in data:
+        for k, v in enumerate(data["vehicles"]):
+            lines += _vehicle_lines(v, f"vehicle {k + 1} {v['name']}: {v['vehicle']}, {v['direction']} at "
+                                       f"{v['speed_kmh']:.1f} km/h")
+        lines.append(f"static maxima of the {data['scenario']['static_reference']} (docs/model.md §4.4)")
+    else:
+        lines += _vehicle_lines(data["vehicle"], f"vehicle {data['vehicle']['name']}")
+    lines += ["", "section  kind      x [m]   static max moment [kN·m]"]
     for name, s in data["sections"].items():
         lines.append(f"{name:<8} {s['kind']:<8} {s['x']:6.2f}   {s['static_max_moment'] / 1e3:12.1f}")
     lines += ["", "design-code allowances, 1 + allowance (docs/model.md §5.1):",

@@ -178,3 +178,19 @@ def test_a_scenario_file_names_its_vehicle_and_bridge_files_relative_to_itself(c
     assert status == 0, err
     status, preset, _ = run_cli(capsys, "run", "--scenario", "meeting-damaged-braking", "--json")
     assert json.loads(out)["factors"] == json.loads(preset)["factors"]
+
+
+def test_info_scenario_lists_every_vehicle_and_the_events_static_maxima(capsys, pair_file):
+    status, out, err = run_cli(capsys, "info", "--scenario", str(pair_file), "--json")
+    assert status == 0, err
+    info = json.loads(out)
+    status, out, _ = run_cli(capsys, "run", "--scenario", str(pair_file), "--json")
+    run = json.loads(out)
+    assert {k: s["static_max_moment"] for k, s in info["sections"].items()} == \
+        {k: s["static_max_moment"] for k, s in run["sections"].items()}
+    assert [(v["name"], v["n_axles"], v["direction"]) for v in info["vehicles"]] == [
+        ("east", 2, "left-to-right"), ("west", 5, "right-to-left")]
+    assert info["code_allowances"] == run["code_allowances"]
+    assert len(info["vehicles"][1]["frequencies_hz"]) == 9
+    status, _, err = run_cli(capsys, "info", "--scenario", str(pair_file), "--bridge", "continuous-3x15")
+    assert status == 2 and err.startswith("vbi: error: bridge: --bridge does not apply with --scenario")
