@@ -133,8 +133,8 @@ def wire(session) -> None:
     bind(session, p.rate, session.playback.set_rate, p.playback_status)
     bind(session, p.time, lambda t: _scrub(session, t), p.playback_status)
     bind(session, p.compare, lambda on: set_compare(session, on), p.compare_status)
-    bind(session, p.x_axis, lambda v: _replot(session, x_axis=v))
-    bind(session, p.tall_plots, lambda v: _replot(session, tall=v))
+    bind(session, p.x_axis, lambda v: _replot(session, x_axis=v), p.plots_status)
+    bind(session, p.tall_plots, lambda v: _replot(session, tall=v), p.plots_status)
 
     @p.new_profile.on_click
     def _(event) -> None:

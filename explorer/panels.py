@@ -295,6 +295,7 @@ class Panels:
             self.tall_plots = gui.add_checkbox("Taller plots", False,
                                                hint="every history plot twice as tall (the corner button of a plot "
                                                     "opens it large)")
+            self.plots_status = gui.add_markdown("")     # a rejected x axis or plot height
         with gui.add_folder("Speed sweep", expand_by_default=False):
             self.sweep_from = gui.add_number("From [km/h]", 40.0, min=ss.SPEED_KMH[0], max=ss.SPEED_KMH[1], step=5.0)
             self.sweep_to = gui.add_number("To [km/h]", 140.0, min=ss.SPEED_KMH[0], max=ss.SPEED_KMH[1], step=5.0)
