@@ -18,6 +18,7 @@ import pytest
 
 from engine.scenario import KMH, run_scenario
 from explorer import scene as geo
+from rerun_tool import rerun_cli
 from waiting import wait_until
 
 CHROMIUM = os.environ.get("VBI_CHROMIUM", "/usr/bin/chromium")
@@ -880,6 +881,8 @@ def test_a_saved_recording_is_also_offered_as_a_browser_download(tab, app, tmp_p
     target = tmp_path / "downloaded.rrd"
     download.save_as(target)
     assert target.read_bytes() == path.read_bytes() and target.stat().st_size > 1000
+    verified = rerun_cli(tmp_path, "rrd", "verify", str(target))
+    assert verified.returncode == 0, verified.stderr
     page.get_by_text("also offered as a download").wait_for()
     close = page.locator(".mantine-Notification-root", has=link).locator(".mantine-Notification-closeButton")
     if close.count():                 # leave the page without the notification

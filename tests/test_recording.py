@@ -2,10 +2,6 @@
 
 from __future__ import annotations
 
-import os
-import signal
-import subprocess
-import sys
 from collections import defaultdict
 from pathlib import Path
 
@@ -20,8 +16,8 @@ from engine.scenario import KMH, RoadSpec, Scenario, run_scenario
 from engine.study import critical_runs, sweep
 from explorer import recording, sweep_recording
 from explorer.cli import main
+from rerun_tool import RERUN, rerun_cli
 
-RERUN = Path(sys.executable).with_name("rerun")
 
 
 # ---------------------------------------------------------------------------
@@ -376,22 +372,6 @@ def test_bad_paths_are_rejected(bump_run, tmp_path, name, message):
 # ---------------------------------------------------------------------------
 # the rerun command-line program accepts the files
 # ---------------------------------------------------------------------------
-def rerun_cli(tmp_path: Path, *args: str) -> subprocess.CompletedProcess:
-    home = tmp_path / "home"
-    home.mkdir(exist_ok=True)
-    env = dict(os.environ, HOME=str(home), RERUN="off", XDG_CONFIG_HOME=str(home / ".config"),
-               XDG_DATA_HOME=str(home / ".local"), XDG_CACHE_HOME=str(home / ".cache"))
-    process = subprocess.Popen([str(RERUN), *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                               env=env, start_new_session=True)
-    try:
-        out, err = process.communicate(timeout=120)
-    finally:
-        if process.poll() is None:
-            os.killpg(process.pid, signal.SIGKILL)
-            process.wait()
-    return subprocess.CompletedProcess(process.args, process.returncode, out, err)
-
-
 def test_rerun_cli_verifies_and_prints_the_files(run_file, sweep_file, tmp_path):
     assert RERUN.is_file()
     result = rerun_cli(tmp_path, "rrd", "verify", str(run_file), str(sweep_file))
