@@ -16,7 +16,8 @@ class ExplorerApp:
     """A viser server whose every client gets its own session (controls, scenario, scene)."""
 
     def __init__(self, host: str = "127.0.0.1", port: int = 8080, output_dir: Path | None = None,
-                 modes: str | int = "auto", contact: str = "bilateral") -> None:
+                 modes: str | int = "auto", contact: str = "bilateral", event_run=None) -> None:
+        self.event_run = event_run      # vbi explore --scenario: every tab shows this EventRun
         self.output_dir = Path(output_dir) if output_dir is not None else None
         self.settings = ss.Settings(modes=modes, contact=contact)     # every new tab starts from these
         self.server = viser.ViserServer(host=host, port=port, label="vbi-explorer", verbose=False)
@@ -33,7 +34,7 @@ class ExplorerApp:
         return f"http://{'127.0.0.1' if host in ('0.0.0.0', '') else host}:{self.server.get_port()}"
 
     def _connect(self, client: viser.ClientHandle) -> None:
-        session = ClientSession(client, self.output_dir, self.settings)
+        session = ClientSession(client, self.output_dir, self.settings, self.event_run)
         with self._lock:
             self.sessions[client.client_id] = session
 
@@ -52,11 +53,12 @@ class ExplorerApp:
 
 
 def serve(host: str = "127.0.0.1", port: int = 8080, output_dir: Path | None = None, modes: str | int = "auto",
-          contact: str = "bilateral") -> int:
+          contact: str = "bilateral", event=None) -> int:
     """Run the explorer until Ctrl-C; prints the URL. Returns the exit status.
 
     The compiled kernel is loaded (or compiled, the first time after installing) before the URL is
-    printed, so the first tab does not wait for it.
+    printed, so the first tab does not wait for it. With ``event`` (an :class:`engine.traffic.Event`,
+    ``vbi explore --scenario``) the event is run once here and every tab shows it (:mod:`explorer.event_view`).
     """
     import sys
 
@@ -65,7 +67,14 @@ def serve(host: str = "127.0.0.1", port: int = 8080, output_dir: Path | None = N
     print("vbi explore: loading the compiled kernel (the first time after installing it is compiled: up to half a minute)...",
           file=sys.stderr, flush=True)
     warm_up()
-    app = ExplorerApp(host, port, output_dir, modes, contact)
+    event_run = None
+    if event is not None:
+        from engine.traffic import run_event
+
+        print(f"vbi explore: running the event {event.name!r} ({len(event.vehicles)} vehicles)...",
+              file=sys.stderr, flush=True)
+        event_run = run_event(event)
+    app = ExplorerApp(host, port, output_dir, modes, contact, event_run)
     print(f"vbi explore: open {app.url} in a browser (Ctrl-C to stop)", flush=True)
     try:
         while True:

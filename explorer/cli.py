@@ -129,6 +129,9 @@ def build_parser() -> argparse.ArgumentParser:
     explore.add_argument("--output-dir", default="./recordings", metavar="DIR",
                          help="folder for saved recordings (default %(default)s)")
     solver_options(explore)
+    explore.add_argument("--scenario", metavar="PRESET|FILE.toml",
+                         help="show an event of several vehicles, from a scenario preset or TOML file (as vbi run "
+                              "--scenario; the file sets the vehicles, bridge, road, modes and contact)")
     return parser
 
 
@@ -387,7 +390,30 @@ def cmd_explore(args: argparse.Namespace) -> int:
     from engine.march import check_contact
     from engine.modal import check_modes
 
-    return serve(args.host, port, Path(args.output_dir), modes=check_modes(args.modes), contact=check_contact(args.contact))
+    event = _explore_event(args) if args.scenario is not None else None
+    return serve(args.host, port, Path(args.output_dir), modes=check_modes(args.modes), contact=check_contact(args.contact),
+                 event=event)
+
+
+def _explore_event(args: argparse.Namespace):
+    """The :class:`engine.traffic.Event` of ``vbi explore --scenario``, checked before the server starts
+    (the file, its memory and time, its modes); ``--modes``/``--contact`` are the file's."""
+    from engine import limits
+    from engine.event_file import load_event
+    from engine.modal import mode_count
+    from engine.reuse import shared_model
+    from engine.traffic import run_estimate
+
+    defaults = vars(build_parser().parse_args(["explore"]))
+    for name in ("modes", "contact"):
+        if getattr(args, name) != defaults[name]:
+            raise InputError(f"{name}: --{name} does not apply with --scenario (the scenario file sets it)")
+    event = load_event(args.scenario)
+    model, estimate = limits.model_estimate(event.bridge), run_estimate(event)
+    limits.check_memory(model)
+    limits.check_memory(estimate)
+    mode_count(shared_model(event.bridge), event.modes, event.dt)
+    return event
 
 
 COMMANDS = {"info": cmd_info, "run": cmd_run, "sweep": cmd_sweep, "study": cmd_study, "bench": cmd_bench,

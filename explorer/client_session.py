@@ -22,7 +22,7 @@ import time
 from engine.scenario import ScenarioRun
 from engine.study import Critical, SweepResult
 
-from . import controls, streaming
+from . import controls, event_view, streaming
 from . import scene as geo
 from . import session as ss
 from .panels import Panels
@@ -34,14 +34,17 @@ from .sweep_worker import SweepWorker, sweep_request
 class ClientSession:
     """The session of one connected client (``client`` is a ``viser.ClientHandle``)."""
 
-    def __init__(self, client, output_dir=None, settings: ss.Settings | None = None) -> None:
+    def __init__(self, client, output_dir=None, settings: ss.Settings | None = None, event_run=None) -> None:
+        """``event_run``: an :class:`engine.traffic.EventRun` to show instead of single crossings (``vbi explore
+        --scenario``; :mod:`explorer.event_view`): nothing is re-simulated, the controls the file sets are off."""
         self.client = client
+        self.event_run = event_run
         self.output_dir = output_dir
         self.settings = settings or ss.Settings()
         self.lock = threading.RLock()
         self._request_lock = threading.RLock()   # one settings change at a time (:meth:`request`, controls.bind)
         self.panels = Panels(client.gui, self.settings)
-        self.view = SceneView(client.scene)
+        self.view = SceneView(client.scene) if event_run is None else event_view.EventSceneView(client.scene)
         self.playback = ss.Playback()
         self.frames = ss.FrameCounter()
         self.stream_passes = 0                 # passes of the streaming loop (a heartbeat tests can wait on)
@@ -70,7 +73,11 @@ class ClientSession:
         self._status_of: dict = {}              # control uuid → the message line of its folder
         controls.guard_value_types(self)
         controls.wire(self)
-        self.request()
+        if event_run is None:
+            self.request()
+        else:
+            event_view.lock_controls(self.panels, event_run)
+            self._pending = (event_run, None)
         self._thread = threading.Thread(target=streaming.stream, args=(self,), name=f"vbi-stream-{client.client_id}",
                                         daemon=True)
         self._thread.start()
@@ -87,7 +94,10 @@ class ClientSession:
         (:func:`explorer.recording_files.recording_path`), never chosen by the browser; an existing
         file is never overwritten.
         """
-        path = save_shown_run(self.output_dir, self.run, self.run_settings)
+        if self.event_run is not None:
+            path = event_view.save_recording(self.output_dir, self.event_run)
+        else:
+            path = save_shown_run(self.output_dir, self.run, self.run_settings)
         self.saved.append(path)
         return path
 
@@ -97,6 +107,8 @@ class ClientSession:
         Serialised: GUI callbacks run concurrently on viser's thread pool, and the settings shown must
         always be those of the simulator's latest request (the last value accepted).
         """
+        if self.event_run is not None:
+            event_view.refuse(", ".join(changes) or "run")
         with self._request_lock:
             new = self.settings.replace(**changes)
             if new == self.settings and self.simulator.generation > 0:
@@ -132,6 +144,8 @@ class ClientSession:
         """Start a speed sweep of the current configuration from ``v_from`` to ``v_to`` by ``v_step``
         (km/h) with ``n_profiles`` profiles on a worker thread (progress bar updated); raises
         :class:`InputError` for values out of range (:func:`explorer.sweep_worker.sweep_request`)."""
+        if self.event_run is not None:
+            event_view.refuse("speed sweep")
         speeds, profiles = sweep_request(v_from, v_to, v_step, n_profiles)
         self.panels.sweep_load.disabled = True
         self.sweeper.start(self.settings, speeds, profiles)

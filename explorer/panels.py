@@ -37,6 +37,10 @@ def plot_indices(n: int, limit: int = MAX_PLOT_POINTS, start: int = 0) -> np.nda
 def history_start(run: ScenarioRun, show_approach: bool) -> int:
     """First time index of the history plots: 0 with the approach, else :data:`APPROACH_SHOWN_S`
     before the front axle reaches the deck (x = 0), so that the plots show the crossing itself."""
+    if hasattr(run, "event"):       # an event: from the playback's start (explorer.event_view.start_time)
+        from .event_view import start_time
+
+        return int(np.searchsorted(run.result.time, start_time(run) - 1e-9))
     if show_approach:
         return 0
     res = run.result
@@ -66,13 +70,29 @@ def contact_events(run: ScenarioRun) -> list[dict]:
     lost = (~res.in_contact[0]) | (res.contact_forces[0] <= 0.0)
     per_axle = lift_off_intervals(res, 0, lost)
     events = [{"axle": i + 1, **event} for i, intervals in enumerate(per_axle) for event in intervals]
-    return sorted(events, key=lambda e: (e["t_start"], e["axle"]))
+    events = sorted(events, key=lambda e: (e["t_start"], e["axle"]))
+    if hasattr(run, "event"):        # an event: the vehicle of every axle (explorer.event_view.name_events)
+        from .event_view import name_events
+
+        events = name_events(run, events)
+    return events
 
 
 def event_label(event: dict) -> str:
     """One line of the Loss of contact dropdown: axle, time (s), x (m), duration (ms), largest gap (mm)."""
-    return (f"axle {event['axle']}: t = {event['t_start']:.3f} s, x = {event['x_start']:.2f} m, "
+    axle = (f"{event['vehicle_name']} axle {event['vehicle_axle']}" if "vehicle_name" in event
+            else f"axle {event['axle']}")
+    return (f"{axle}: t = {event['t_start']:.3f} s, x = {event['x_start']:.2f} m, "
             f"{event['duration'] * 1e3:.0f} ms, gap {event['max_gap'] * 1e3:.2f} mm")
+
+
+def axle_labels(run) -> list[str]:
+    """The contact plot's series names: ``axle i`` for a crossing; ``k.i`` (vehicle, axle) for an event."""
+    if hasattr(run, "event"):
+        from .event_view import axle_labels as event_axle_labels
+
+        return event_axle_labels(run)
+    return [f"axle {i + 1}" for i in range(run.scenario.vehicle.n_axles)]
 
 
 def marker(time_s: np.ndarray, t: float) -> np.ndarray:
@@ -136,7 +156,7 @@ def codes_markdown(run: ScenarioRun) -> list[str]:
     one row per code of :func:`engine.codes.allowance_table` (1 + allowance), :data:`EXCEEDS` beside an
     allowance the run's factor exceeds, and EN 1991-2's note under it."""
     factors = {name: float(v[0]) for name, v in run.factors.values.items()}
-    table = allowance_table(run.model, run.scenario.vehicle)
+    table = allowance_table(run.model, run.convoy if hasattr(run, "event") else run.scenario.vehicle)
     lines = ["| | " + " | ".join(factors) + " |", "|:--|" + "--:|" * len(factors),
              "| **this run** | " + " | ".join(f"**{v:.3f}**" for v in factors.values()) + " |"]
     for code, row in table.items():
@@ -256,6 +276,7 @@ class Panels:
             self.seed = gui.add_number("Profile seed", defaults.seed, min=ss.SEED[0], max=ss.SEED[1], step=1)
             self.new_profile = gui.add_button("New profile", hint="next seed")
             self.status = gui.add_markdown("")
+            self.event_note = gui.add_markdown("")    # vbi explore --scenario: the controls the file sets
         with gui.add_folder("Compare"):
             self.compare = gui.add_checkbox("Compare", False,
                                             hint="keep the run shown as a reference: a ghost beam in the scene and "
@@ -330,13 +351,13 @@ class Panels:
                                              self.line_scale),
                     title=f"{section.name} ({kind}, x = {section.x:g} m): moment [kN·m]{note}",
                     scales=_NOW_SCALE, axes=_AXES, aspect=self.plot_aspect)
-            n_axles = run.scenario.vehicle.n_axles
+            labels = axle_labels(run)
             refs = () if ref is None else tuple(f"ref axle {i + 1}" for i in range(ref.run.scenario.vehicle.n_axles))
             self.contact_plot = self.gui.add_uplot(
                 data=_contact_plot(run, idx, 0.0, position, ref),
-                series=_widen(_series([f"axle {i + 1}" for i in range(n_axles)], (_ZERO, _LIFT_OFF), x_label, refs),
-                              self.line_scale),
-                title="Contact force per axle [kN]" + (f" (dashed: {ref.label})" if ref is not None else ""),
+                series=_widen(_series(labels, (_ZERO, _LIFT_OFF), x_label, refs), self.line_scale),
+                title=("Contact force per axle [kN] (vehicle.axle)" if hasattr(run, "event") else
+                       "Contact force per axle [kN]") + (f" (dashed: {ref.label})" if ref is not None else ""),
                 scales=_CONTACT_SCALES, axes=_CONTACT_AXES, aspect=self.plot_aspect)
         self._idx = idx
         self._run = run

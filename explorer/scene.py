@@ -236,7 +236,8 @@ class TruckPose:
 
 
 def truck_pose(vehicle: Vehicle, axle_x: np.ndarray, surface_z: np.ndarray, forces: np.ndarray,
-               dofs: np.ndarray, scale: VerticalScale, compression: np.ndarray | None = None) -> TruckPose:
+               dofs: np.ndarray, scale: VerticalScale, compression: np.ndarray | None = None,
+               direction: float = 1.0) -> TruckPose:
     """Pose of the truck from one time step of the engine's arrays.
 
     Parameters
@@ -250,6 +251,9 @@ def truck_pose(vehicle: Vehicle, axle_x: np.ndarray, surface_z: np.ndarray, forc
     scale : vertical exaggeration; suspension strokes are multiplied by ``scale.road``.
     compression : (n_axles,) the engine's tyre compressions (m), ``RunResult.compression[p, k]``; negative
         where a unilateral tyre has left the road (the gap, drawn at true scale). Default ``F/K_t``.
+    direction : +1.0 for a truck driving towards +x (its axles and body behind the front axle at −x), −1.0
+        for one driving towards −x (an event's right-to-left vehicle: the body extends to +x of its front
+        axle). The pitch shown is the world slope of the attachment points, so it mirrors with it.
     """
     axle_x = np.asarray(axle_x, dtype=float)
     forces = np.asarray(forces, dtype=float)
@@ -276,14 +280,15 @@ def truck_pose(vehicle: Vehicle, axle_x: np.ndarray, surface_z: np.ndarray, forc
         stroke = dofs[2 * axle.body] + lever * dofs[2 * axle.body + 1] - dofs[d]
         attach_z[i] += scale.road * stroke
 
-    front_x = axle_x[0] + vehicle.axles[0].offset
+    sign = 1.0 if direction >= 0 else -1.0
+    front_x = axle_x[0] + sign * vehicle.axles[0].offset
     centres, pitches = [], []
     attach = np.stack([axle_x, zeros, attach_z], axis=1)
     for b, (front, rear) in enumerate(body_extents(vehicle)):
         carried = [i for i, a in enumerate(vehicle.axles) if a.body == b]
         xs, zs = axle_x[carried], attach_z[carried]
         slope, intercept = np.polyfit(xs, zs, 1)       # rigid body through the attachment points
-        x_mid = front_x - 0.5 * (front + rear)
+        x_mid = front_x - sign * 0.5 * (front + rear)
         z_floor = intercept + slope * x_mid
         pitch = float(np.arctan(slope))
         centres.append([x_mid, 0.0, z_floor + BODY_HEIGHT / 2 * np.cos(pitch)])

@@ -27,7 +27,12 @@ MARKER_COLOUR = (25, 90, 200)
 def road_grids(run: ScenarioRun) -> dict[str, np.ndarray]:
     """x (m) of the road strips: approach, deck and exit; fixed by the layout, vehicle and approach
     (not by the speed), so a new run of the same layout reuses the scene's meshes."""
-    length, vehicle = run.model.length, run.scenario.vehicle
+    length = run.model.length
+    if hasattr(run, "event"):      # an event (engine.traffic.EventRun): its vehicles' whole paths
+        lo, hi = run.event.road_extent()
+        return {"approach": geo.display_grid(min(lo, -1.0), 0.0), "deck": geo.display_grid(0.0, length),
+                "exit": geo.display_grid(length, max(hi, length + 1.0))}
+    vehicle = run.scenario.vehicle
     return {"approach": geo.display_grid(-run.scenario.approach - vehicle.length, 0.0),
             "deck": geo.display_grid(0.0, length),
             "exit": geo.display_grid(length, length + vehicle.length + 2.0)}
@@ -76,10 +81,11 @@ class SceneView:
         """Create every node for ``run`` (replacing the previous run's nodes)."""
         self.clear()
         self.run, self.scale = run, scale
-        model, road, vehicle = run.model, run.road, run.scenario.vehicle
+        model, road = run.model, run.road
         s = self.scene
         length = model.length
-        x0, x1 = -run.scenario.approach - vehicle.length, length + vehicle.length + 2.0
+        grid = road_grids(run)
+        x0, x1 = float(grid["approach"][0]), float(grid["exit"][-1])
         ground = trimesh.creation.box(extents=(x1 - x0 + 80, 160, 0.2))
         self._add(s.add_mesh_simple("/vbi/ground", ground.vertices, ground.faces, color=GROUND_COLOUR,
                                     position=(0.5 * (x0 + x1), 0.0, geo.GROUND_Z - 0.1)))
@@ -104,46 +110,50 @@ class SceneView:
         self.deck = self._add(s.add_mesh_simple(
             "/vbi/bridge/deck", geo.deck_vertices(model.x_nodes, np.zeros(n_nodes), scale),
             geo.deck_faces(n_nodes), color=DECK_COLOUR, flat_shading=True, side="double"))
-        self.grid = road_grids(run)
+        self.grid = grid
         self.roads = {}
         for name, x in self.grid.items():
             z = geo.surface_height(x, road.x, road.heights[0], model.x_nodes, np.zeros(n_nodes), scale)
             self.roads[name] = self._add(s.add_mesh_simple(
                 f"/vbi/road/{name}", geo.strip_vertices(x, z), geo.strip_faces(len(x)), color=ROAD_COLOUR,
                 side="double", receive_shadow=False))
-        self._build_truck(vehicle)
+        self._build_trucks(run)
 
-    def _build_truck(self, vehicle) -> None:
+    def _build_trucks(self, run) -> None:
+        self._build_truck(run.scenario.vehicle)
+
+    def _build_truck(self, vehicle, prefix: str = "/vbi/truck", lift_path: str = "/vbi/road/lift_off") -> None:
+        """The nodes of one truck under ``prefix`` (its lift-off markers at ``lift_path``)."""
         s = self.scene
         wheel = geo.wheel_mesh()
         rod = trimesh.creation.cylinder(radius=0.07, height=geo.TRACK, sections=10)
         rod.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [1, 0, 0]))
         for i in range(vehicle.n_axles):   # one frame per axle moves its two wheels and its rod together
-            self.axle_rods.append(self._add(s.add_frame(f"/vbi/truck/axle/{i}", show_axes=False)))
-            pair = tuple(self._add(s.add_mesh_simple(f"/vbi/truck/axle/{i}/wheel_{side}", wheel.vertices,
+            self.axle_rods.append(self._add(s.add_frame(f"{prefix}/axle/{i}", show_axes=False)))
+            pair = tuple(self._add(s.add_mesh_simple(f"{prefix}/axle/{i}/wheel_{side}", wheel.vertices,
                                                      wheel.faces, color=WHEEL_COLOUR, position=(0.0, y, 0.0)))
                          for side, y in (("left", geo.TRACK / 2), ("right", -geo.TRACK / 2)))
             self.wheels.append(pair)
-            self._add(s.add_mesh_simple(f"/vbi/truck/axle/{i}/rod", rod.vertices, rod.faces, color=(90, 90, 90)))
+            self._add(s.add_mesh_simple(f"{prefix}/axle/{i}/rod", rod.vertices, rod.faces, color=(90, 90, 90)))
         for b, (front, rear) in enumerate(geo.body_extents(vehicle)):
             box = geo.body_mesh(rear - front)
-            self.bodies.append(self._add(s.add_mesh_simple(f"/vbi/truck/body/{b}", box.vertices, box.faces,
+            self.bodies.append(self._add(s.add_mesh_simple(f"{prefix}/body/{b}", box.vertices, box.faces,
                                                            color=BODY_COLOURS[b % len(BODY_COLOURS)])))
         for i, axle in enumerate(vehicle.axles):
             if axle.body is None:   # a mass on its tyre (sprung mass) or a pure force
                 box = trimesh.creation.box(extents=(1.2, geo.BODY_WIDTH, 0.8))
-                self.blocks.append((i, self._add(s.add_mesh_simple(f"/vbi/truck/block/{i}", box.vertices,
+                self.blocks.append((i, self._add(s.add_mesh_simple(f"{prefix}/block/{i}", box.vertices,
                                                                    box.faces, color=BODY_COLOURS[0]))))
-        self.springs = self._add(s.add_line_segments("/vbi/truck/springs", np.zeros((1, 2, 3)), SPRING_COLOUR,
+        self.springs = self._add(s.add_line_segments(f"{prefix}/springs", np.zeros((1, 2, 3)), SPRING_COLOUR,
                                                      thickness=0.04))
-        self.arrows = self._add(s.add_line_segments("/vbi/truck/arrows", np.zeros((1, 2, 3)), (30, 120, 230),
+        self.arrows = self._add(s.add_line_segments(f"{prefix}/arrows", np.zeros((1, 2, 3)), (30, 120, 230),
                                                     thickness=0.09))
-        self.gaps = self._add(s.add_line_segments("/vbi/truck/gaps", np.zeros((1, 2, 3)), geo.LIFT_START_COLOUR,
+        self.gaps = self._add(s.add_line_segments(f"{prefix}/gaps", np.zeros((1, 2, 3)), geo.LIFT_START_COLOUR,
                                                   thickness=0.05, visible=False))
-        self.lift_marks = self._add(s.add_line_segments("/vbi/road/lift_off", np.zeros((1, 2, 3)),
+        self.lift_marks = self._add(s.add_line_segments(lift_path, np.zeros((1, 2, 3)),
                                                         geo.LIFT_START_COLOUR, thickness=0.08, visible=False))
         self.events: list[dict] = []
-        self.force_labels = [self._add(s.add_label(f"/vbi/truck/force/{i}", "", position=(0.0, 0.0, 0.0),
+        self.force_labels = [self._add(s.add_label(f"{prefix}/force/{i}", "", position=(0.0, 0.0, 0.0),
                                                    anchor="bottom-center", font_screen_scale=1.0))
                              for i in range(vehicle.n_axles)]
         self.lost = np.zeros(vehicle.n_axles, dtype=bool)
@@ -171,15 +181,29 @@ class SceneView:
         """Move every node to time step ``k`` of the current run; returns the truck pose shown."""
         run, scale = self.run, self.scale
         res, model, vehicle = run.result, run.model, run.scenario.vehicle
-        w = res.deflection[0, k]
-        self.deck.vertices = geo.deck_vertices(model.x_nodes, w, scale)
-        x = self.grid["deck"]
-        self.roads["deck"].vertices = geo.strip_vertices(
-            x, geo.surface_height(x, run.road.x, run.road.heights[0], model.x_nodes, w, scale))
+        w = self.frame_deck(k)
         axle_x = res.axle_positions[k]
         surface = geo.surface_height(axle_x, run.road.x, run.road.heights[0], model.x_nodes, w, scale)
         pose = geo.truck_pose(vehicle, axle_x, surface, res.contact_forces[0, k], res.vehicle_displacements[0, k],
                               scale, res.compression[0, k])
+        self.frame_truck(pose, vehicle, w)
+        self.step = k           # last: a reader that sees the step sees every node of it
+        return pose
+
+    def frame_deck(self, k: int) -> np.ndarray:
+        """Deflect the deck and its road strip to time step ``k``; returns the nodal deflections (m)."""
+        run, scale, model = self.run, self.scale, self.run.model
+        w = run.result.deflection[0, k]
+        self.deck.vertices = geo.deck_vertices(model.x_nodes, w, scale)
+        x = self.grid["deck"]
+        self.roads["deck"].vertices = geo.strip_vertices(
+            x, geo.surface_height(x, run.road.x, run.road.heights[0], model.x_nodes, w, scale))
+        return w
+
+    def frame_truck(self, pose: geo.TruckPose, vehicle, w: np.ndarray) -> None:
+        """Move this view's truck nodes to ``pose`` (``w``: the deck's nodal deflections, m, for the
+        lift-off markers on the surface)."""
+        run, scale, model = self.run, self.scale, self.run.model
         for i, (left, right) in enumerate(self.wheels):
             axle = self.axle_rods[i]
             axle.position = tuple(pose.wheel_centre[i])
@@ -215,5 +239,3 @@ class SceneView:
             handle.position = tuple(position)
             if handle.text != text:          # a text message only when the shown value changes
                 handle.text = text
-        self.step = k           # last: a reader that sees the step sees every node of it
-        return pose

@@ -16,6 +16,7 @@ import time
 from engine.scenario import ScenarioRun
 
 from . import compare as cmp
+from . import event_view
 from . import scene as geo
 from . import session as ss
 from .panels import MAX_CURVES, ROAD_EXAGGERATION, curve_label, factors_markdown, main_factor
@@ -33,7 +34,10 @@ def run_key(run: ScenarioRun) -> tuple:
 
 def home_camera(camera, run: ScenarioRun) -> None:
     """Put ``camera`` (a client's) at the home view (:func:`explorer.scene.home_view`): the whole
-    bridge from the front and above."""
+    bridge from the front and above (an event's: :func:`explorer.event_view.home_view`)."""
+    if event_view.is_event(run):
+        event_view.home_camera(camera, run)
+        return
     position, look_at = geo.home_view(run.model.length)
     camera.up_direction = (0.0, 0.0, 1.0)
     camera.position = position
@@ -49,7 +53,11 @@ def follow_camera(camera, pose: geo.TruckPose) -> None:
 
 def install(session, run: ScenarioRun, settings: ss.Settings) -> None:
     """Swap the finished ``run`` (made with ``settings``) into ``session``'s scene and panel: the
-    truck stays where it was on the road, and every new layout is framed whole."""
+    truck stays where it was on the road, and every new layout is framed whole. An event
+    (:class:`engine.traffic.EventRun`) is installed by :func:`explorer.event_view.install`."""
+    if event_view.is_event(run):
+        event_view.install(session, run)
+        return
     old = session.run
     front = None
     if old is not None:
@@ -103,6 +111,9 @@ def install(session, run: ScenarioRun, settings: ss.Settings) -> None:
 
 def show_readout(session, run: ScenarioRun, settings: ss.Settings) -> None:
     """The readout of ``run`` (made with ``settings``), with compare mode's reference if any."""
+    if event_view.is_event(run):
+        session.panels.readout.content = event_view.readout_markdown(run)
+        return
     random_road = settings.road not in ("smooth", "bump")
     session.panels.readout.content = factors_markdown(run, settings.profile if random_road else None,
                                                       session.panels.reference)
@@ -240,8 +251,13 @@ def _show_clock(session, t: float, k: int) -> None:
     panels = session.panels
     panels.update_markers(t)
     panels.time.value = round(t, 2)
-    front = float(session.run.result.front_position[k])
     slow = session.playback.slow
     motion = f" · **slow motion {slow[2]:g}×** until t = {slow[1]:.2f} s" if slow is not None else ""
+    if event_view.is_event(session.run):      # every vehicle's front axle
+        fronts = ", ".join(f"{x:.1f}" for x in session.run.result.axle_positions[k, [a.start for a in
+                                                                                 session.run.convoy.axle_ranges]])
+        where = f"front axles x = {fronts} m"
+    else:
+        where = f"front axle x = {float(session.run.result.front_position[k]):6.1f} m"
     panels.clock.content = (f"t = {t:5.2f} s of {session.playback.duration:.2f} s · "
-                            f"front axle x = {front:6.1f} m · {session.frames.fps():.0f} fps{motion}")
+                            f"{where} · {session.frames.fps():.0f} fps{motion}")

@@ -24,3 +24,34 @@ def test_bad_explore_options(argv, message, capsys):
 def test_explore_defaults():
     args = build_parser().parse_args(["explore"])
     assert (args.host, args.port, args.output_dir) == ("127.0.0.1", "8080", "./recordings")
+
+
+def test_explore_unknown_scenario_is_one_line_exit_2_before_the_server_starts():
+    """A real `vbi explore --scenario no-such-thing` process: exit 2, one line on stderr, no traceback,
+    and no URL printed (the server never started)."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    env = {**os.environ, "PYTHONPATH": str(root)}
+    done = subprocess.run([sys.executable, "-m", "explorer.cli", "explore", "--scenario", "no-such-thing"],
+                          capture_output=True, text=True, env=env, cwd=root, timeout=300)
+    assert done.returncode == 2
+    assert done.stdout == ""
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in done.stderr
+    assert lines[0].startswith("vbi: error: scenario: unknown preset 'no-such-thing'")
+
+
+def test_explore_bad_scenario_file_and_options_it_sets(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('bridge = "continuous-2x15"\n[[vehicles]]\npreset = "5-axle"\nspeed_kmh = 80\n'
+                   'direction = "sideways"\n')
+    assert main(["explore", "--scenario", str(bad)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "direction" in err and "sideways" in err
+    assert main(["explore", "--scenario", "meeting-pair", "--contact", "unilateral"]) == 2
+    assert capsys.readouterr().err.strip() == ("vbi: error: contact: --contact does not apply with --scenario "
+                                               "(the scenario file sets it)")
