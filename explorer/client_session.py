@@ -34,6 +34,8 @@ from .sweep_worker import SweepWorker, sweep_request
 class ClientSession:
     """The session of one connected client (``client`` is a ``viser.ClientHandle``)."""
 
+    event_run = None        # the EventRun shown by ``vbi explore --scenario`` (None: single crossings)
+
     def __init__(self, client, output_dir=None, settings: ss.Settings | None = None, event_run=None) -> None:
         """``event_run``: an :class:`engine.traffic.EventRun` to show instead of single crossings (``vbi explore
         --scenario``; :mod:`explorer.event_view`): nothing is re-simulated, the controls the file sets are off."""

@@ -136,3 +136,15 @@ def test_loss_of_contact_entries_name_the_vehicle_and_its_axle(event_run):
                                                 "x_end": 18.0, "duration": 0.1, "max_gap": 1e-3}])
     assert (named[0]["vehicle"], named[0]["vehicle_name"], named[0]["vehicle_axle"]) == (1, "westbound", 2)
     assert event_label(named[0]).startswith("westbound axle 2: t = 1.000 s")
+
+
+def test_save_recording_writes_the_events_recording_with_both_vehicles(tab, event_run):
+    """The Recording folder's Save, server side: the event shown (not re-simulated), every vehicle's contact."""
+    from rerun.chunk import RrdReader
+
+    _, session = tab
+    path = session.save_recording()
+    assert path.name.startswith("meeting-pair_") and path.suffix == ".rrd"
+    entities = {chunk.entity_path for chunk in RrdReader(path).stream()}
+    for k, v in enumerate(event_run.event.vehicles):
+        assert any(e.startswith(f"/contact/{k + 1}_{v.name}/axle") for e in entities), sorted(entities)
