@@ -148,3 +148,23 @@ def test_save_recording_writes_the_events_recording_with_both_vehicles(tab, even
     entities = {chunk.entity_path for chunk in RrdReader(path).stream()}
     for k, v in enumerate(event_run.event.vehicles):
         assert any(e.startswith(f"/contact/{k + 1}_{v.name}/axle") for e in entities), sorted(entities)
+
+
+def test_truck_pose_of_a_right_to_left_truck_is_the_mirror_image_about_its_front_axle():
+    """Pure geometry: the same DOFs (a body bouncing and pitching, front up) driving towards −x give the
+    body centres mirrored about the front axle and the displayed pitch reversed (its front is at −x)."""
+    from engine.presets import load_vehicle
+    from explorer import scene as geo
+
+    vehicle = load_vehicle("5-axle")
+    offsets = np.array([a.offset for a in vehicle.axles])
+    dofs = np.zeros(vehicle.n_dof)
+    dofs[0], dofs[1] = 0.01, 0.02            # m, rad: the first body's bounce and pitch
+    x0, flat = 12.0, np.zeros(len(offsets))
+    forces = np.full(len(offsets), 50e3)
+    east = geo.truck_pose(vehicle, x0 - offsets, flat, forces, dofs, geo.VerticalScale())
+    west = geo.truck_pose(vehicle, x0 + offsets, flat, forces, dofs, geo.VerticalScale(), direction=-1.0)
+    np.testing.assert_allclose(west.body_centre[:, 0] - x0, -(east.body_centre[:, 0] - x0), atol=1e-12)
+    np.testing.assert_allclose(west.body_centre[:, 2], east.body_centre[:, 2], atol=1e-12)
+    np.testing.assert_allclose(west.body_pitch, -east.body_pitch, atol=1e-12)
+    assert east.body_pitch[0] != 0.0 and np.all(west.body_centre[:, 0] > x0)
