@@ -23,57 +23,13 @@ import numpy as np
 from engine.errors import InputError
 
 from . import scene as geo
+from .event_labels import (FRAME_MARGIN_M, START_LEAD_M, axle_labels, home_view, is_event,  # noqa: F401 (the event's API)
+                           name_events, start_time, vehicle_of_axle)
+from .panels import codes_markdown, shear_markdown, show_road_warning
 from .scene_view import SceneView, shown_road_heights
 
-START_LEAD_M = 5.0       # m: playback starts when the first axle is this far from the deck's nearer end
-FRAME_MARGIN_M = 5.0     # m: the home view frames the bridge and this much beyond its longest vehicle
 SET_BY_FILE = ("the scenario file sets the vehicles, speeds, bridge, road and tyre contact; for single "
                "crossings start `vbi explore` without `--scenario`")
-
-
-def is_event(run) -> bool:
-    """True for an :class:`engine.traffic.EventRun` (it has ``event``; a crossing has ``scenario``)."""
-    return hasattr(run, "event")
-
-
-def vehicle_of_axle(run) -> list[tuple[int, int]]:
-    """For every axle of the event in order: ``(vehicle index k, axle index i within it)``, 0-based."""
-    return [(k, i) for k, axles in enumerate(run.convoy.axle_ranges)
-            for i in range(axles.stop - axles.start)]
-
-
-def axle_labels(run) -> list[str]:
-    """The contact plot's series names: ``"<vehicle k>.<axle i>"`` (1-based, vehicles in the file's order)."""
-    return [f"{k + 1}.{i + 1}" for k, i in vehicle_of_axle(run)]
-
-
-def name_events(run, events: list[dict]) -> list[dict]:
-    """``events`` (:func:`explorer.panels.contact_events`, ``axle`` numbered over the whole event) with the
-    vehicle each axle belongs to: ``vehicle`` (0-based index), ``vehicle_name`` and ``vehicle_axle`` (1-based)."""
-    owner = vehicle_of_axle(run)
-    out = []
-    for e in events:
-        k, i = owner[e["axle"] - 1]
-        out.append({**e, "vehicle": k, "vehicle_name": run.event.vehicles[k].name, "vehicle_axle": i + 1})
-    return out
-
-
-def start_time(run) -> float:
-    """When playback (and the history plots) start (s): :data:`START_LEAD_M` before the first axle of any
-    vehicle reaches the deck (0 if one is already that close at t = 0)."""
-    X, L = run.result.axle_positions, run.model.length
-    near = np.any((X > -START_LEAD_M) & (X < L + START_LEAD_M), axis=1)
-    k = int(np.argmax(near)) if near.any() else 0
-    return float(run.result.time[k])
-
-
-def home_view(run) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
-    """Camera ``(position, look_at)`` (m) framing the bridge and the vehicles as they reach it: the view of
-    :func:`explorer.scene.home_view` over the deck widened by the longest vehicle and :data:`FRAME_MARGIN_M`
-    at both ends."""
-    margin = max(ev.vehicle.length for ev in run.event.vehicles) + FRAME_MARGIN_M
-    (px, py, pz), (lx, ly, lz) = geo.home_view(run.model.length + 2 * margin)
-    return (px - margin, py, pz), (lx - margin, ly, lz)
 
 
 class EventSceneView(SceneView):
@@ -133,8 +89,6 @@ def readout_markdown(run) -> str:
     """The Results readout of an event: its factors, the static reference they divide by, the maxima, each
     vehicle (name, direction, speed in km/h, acceleration, minimum contact force per axle in kN), the
     design codes' allowances and the shear next to the supports."""
-    from .panels import codes_markdown, shear_markdown
-
     ev, f = run.event, run.factors
     rows = " | ".join(f"**{name}** {float(v[0]):.3f}" for name, v in f.values.items())
     reference = ("one truck's crawl (static axle loads rolled across the bridge)" if ev.single else
@@ -161,8 +115,6 @@ def readout_markdown(run) -> str:
 
 def install(session, run) -> None:
     """Swap the event ``run`` into ``session``'s scene and panel (the streaming thread, inside ``atomic``)."""
-    from .streaming import show_road_warning
-
     heights = shown_road_heights(run)
     scale = session.view.scale
     road = geo.default_road_scale(heights, run.event.road.kind == "iso8608" and run.road.label != "smooth",

@@ -17,6 +17,8 @@ from engine.simulate import lift_off_intervals
 from engine.study import Critical, SweepResult
 
 from . import compare as cmp
+from .event_labels import axle_labels as event_axle_labels
+from .event_labels import name_events, start_time
 from . import scene as geo
 from . import session as ss
 
@@ -37,9 +39,7 @@ def plot_indices(n: int, limit: int = MAX_PLOT_POINTS, start: int = 0) -> np.nda
 def history_start(run: ScenarioRun, show_approach: bool) -> int:
     """First time index of the history plots: 0 with the approach, else :data:`APPROACH_SHOWN_S`
     before the front axle reaches the deck (x = 0), so that the plots show the crossing itself."""
-    if hasattr(run, "event"):       # an event: from the playback's start (explorer.event_view.start_time)
-        from .event_view import start_time
-
+    if hasattr(run, "event"):       # an event: from the playback's start (explorer.event_labels.start_time)
         return int(np.searchsorted(run.result.time, start_time(run) - 1e-9))
     if show_approach:
         return 0
@@ -71,9 +71,7 @@ def contact_events(run: ScenarioRun) -> list[dict]:
     per_axle = lift_off_intervals(res, 0, lost)
     events = [{"axle": i + 1, **event} for i, intervals in enumerate(per_axle) for event in intervals]
     events = sorted(events, key=lambda e: (e["t_start"], e["axle"]))
-    if hasattr(run, "event"):        # an event: the vehicle of every axle (explorer.event_view.name_events)
-        from .event_view import name_events
-
+    if hasattr(run, "event"):        # an event: the vehicle of every axle (explorer.event_labels.name_events)
         events = name_events(run, events)
     return events
 
@@ -89,8 +87,6 @@ def event_label(event: dict) -> str:
 def axle_labels(run) -> list[str]:
     """The contact plot's series names: ``axle i`` for a crossing; ``k.i`` (vehicle, axle) for an event."""
     if hasattr(run, "event"):
-        from .event_view import axle_labels as event_axle_labels
-
         return event_axle_labels(run)
     return [f"axle {i + 1}" for i in range(run.scenario.vehicle.n_axles)]
 
@@ -523,3 +519,11 @@ def speed_curve_data(curves: dict[str, dict[float, float]], current: tuple[str, 
     label, speed = current
     now = np.array([curves[label][v] if v == speed else np.nan for v in speeds], float)
     return (speeds, *rows, now)
+
+
+def show_road_warning(session) -> None:
+    """Warn in the panel while the road exaggeration in force draws the road into the deck
+    (:func:`explorer.scene.road_warning`)."""
+    text = geo.road_warning(session.view.road_heights, session.view.scale.road, ROAD_EXAGGERATION[1])
+    if session.panels.road_warning.content != text:
+        session.panels.road_warning.content = text

@@ -19,7 +19,7 @@ from . import compare as cmp
 from . import event_view
 from . import scene as geo
 from . import session as ss
-from .panels import MAX_CURVES, ROAD_EXAGGERATION, curve_label, factors_markdown, main_factor
+from .panels import MAX_CURVES, ROAD_EXAGGERATION, curve_label, factors_markdown, main_factor, show_road_warning
 from .scene_view import shown_road_heights
 
 FRAME_RATE = 40.0        # frames per second streamed to the browser
@@ -164,14 +164,6 @@ def add_to_speed_curve(session, run: ScenarioRun, settings: ss.Settings) -> None
     while len(curves) > MAX_CURVES:
         curves.pop(next(iter(curves)))
     session.panels.show_speed_curve(curves, (label, speed))
-
-
-def show_road_warning(session) -> None:
-    """Warn in the panel while the road exaggeration in force draws the road into the deck
-    (:func:`explorer.scene.road_warning`)."""
-    text = geo.road_warning(session.view.road_heights, session.view.scale.road, ROAD_EXAGGERATION[1])
-    if session.panels.road_warning.content != text:
-        session.panels.road_warning.content = text
 
 
 def show_computing(session, now: float) -> None:
