@@ -22,7 +22,10 @@ from functools import cached_property
 
 import numpy as np
 import scipy.linalg
+import scipy.sparse
+import scipy.sparse.linalg
 
+from . import eigen
 from .errors import InputError
 from .validation import non_negative, number, positive, shown
 
@@ -225,11 +228,12 @@ class BridgeModel:
     x_nodes : (n_nodes,) node coordinates (m).
     free_dofs : (n_free,) global DOF numbers kept in the matrices.
     M, K, C : (n_free, n_free) mass (kg), stiffness (N/m) and Rayleigh damping
-        (N·s/m) matrices.
-    omega : (n_free,) circular natural frequencies (rad/s), ascending.
-    modes : (n_free, n_free) mass-normalised mode shapes, ``modes.T @ M @ modes = I``.
+        (N·s/m) matrices; ``scipy.sparse`` matrices for a :attr:`sparse` model (a long bridge).
+    omega : (n_solved,) circular natural frequencies (rad/s), ascending: all ``n_free`` of them for a
+        dense model, the lowest ones for a sparse one (:meth:`solve_modes` adds more).
+    modes : (n_free, n_solved) mass-normalised mode shapes, ``modes.T @ M @ modes = I``.
     alpha, beta : Rayleigh coefficients, ``C = alpha*M + beta*K``.
-    moment_matrix : (n_nodes, n_free) nodal bending moments (N·m) from the free-DOF
+    moment_matrix : (n_nodes, n_free) nodal bending moments (N·m) from the free-DOF (CSR for a sparse model)
         displacements, ``EI·w''`` averaged over the two elements adjacent to a node.
     """
 
@@ -274,9 +278,11 @@ class BridgeModel:
     @cached_property
     def deflection_matrix(self) -> np.ndarray:
         """(n_nodes, n_free) nodal vertical displacements (m) from the free DOFs."""
-        out = np.zeros((self.n_nodes, self.n_free))
         free_w = self.dof_to_free[0::2]
         nodes = np.nonzero(free_w >= 0)[0]
+        if self.sparse:
+            return scipy.sparse.csr_matrix((np.ones(len(nodes)), (nodes, free_w[nodes])), shape=(self.n_nodes, self.n_free))
+        out = np.zeros((self.n_nodes, self.n_free))
         out[nodes, free_w[nodes]] = 1.0
         return out
 
@@ -351,15 +357,63 @@ class BridgeModel:
         np.add.at(out, (index, cols), values)
         return out
 
+    @property
+    def sparse(self) -> bool:
+        """True for a model with sparse matrices and only its lowest modes solved (:mod:`engine.eigen`)."""
+        return scipy.sparse.issparse(self.K)
+
+    @property
+    def n_solved(self) -> int:
+        """Modes solved so far: all ``n_free`` for a dense model, the lowest ones for a sparse one."""
+        return len(self.omega)
+
+    def solve_modes(self, n_modes: int) -> None:
+        """Make at least the lowest ``n_modes`` modes available (``omega``, ``modes``); a sparse model solves
+        them again with more (its modal bases and mode tables are formed anew). Rayleigh damping stays as
+        built (it needs only the first two modes)."""
+        n_modes = min(int(n_modes), self.n_free)
+        if n_modes <= self.n_solved:
+            return
+        self.omega, self.modes = eigen.sparse_modes(self.K, self.M, n_modes)
+        for name in ("element_modes", "_modal_bases"):
+            self.__dict__.pop(name, None)
+
+    def count_modes_below(self, frequency_hz: float) -> int:
+        """How many natural frequencies lie at or below ``frequency_hz`` (Hz), without solving a sparse
+        model's modes beyond those it has (a Sturm count)."""
+        if not self.sparse or (self.n_solved and self.frequencies_hz[-1] > frequency_hz):
+            return int(np.count_nonzero(self.frequencies_hz <= frequency_hz))
+        return eigen.modes_below(self.K, self.M, 2 * np.pi * frequency_hz * (1 + 1e-12))
+
+    @cached_property
+    def _banded_factor(self) -> np.ndarray:
+        """Banded Cholesky factor of a sparse model's ``K`` (its free DOFs couple at most 3 apart)."""
+        K = self.K.todia()
+        band = np.zeros((4, self.n_free))
+        for offset in range(4):                             # upper form: row 3 - offset holds diagonal +offset
+            band[3 - offset, offset:] = K.diagonal(offset)
+        return scipy.linalg.cholesky_banded(band)
+
+    def static_solve(self, loads: np.ndarray, overwrite: bool = False) -> np.ndarray:
+        """``K⁻¹ loads`` (m, rad per N, N·m): static displacements of the free DOFs under ``loads`` (n_free, ...);
+        ``overwrite`` lets a sparse model solve in place of an F-ordered ``loads``."""
+        if self.sparse:
+            return scipy.linalg.cho_solve_banded((self._banded_factor, False), loads, overwrite_b=overwrite)
+        return self.static_flexibility @ loads
+
     @cached_property
     def static_flexibility(self) -> np.ndarray:
-        """``K⁻¹`` (m/N) on the free DOFs (Cholesky-based)."""
+        """``K⁻¹`` (m/N) on the free DOFs (Cholesky-based; a sparse LU for a sparse model)."""
+        if self.sparse:
+            return self.static_solve(np.eye(self.n_free), overwrite=True)
         factor = scipy.linalg.cho_factor(self.K)
         return scipy.linalg.cho_solve(factor, np.eye(self.n_free))
 
     @cached_property
     def moment_flexibility(self) -> np.ndarray:
         """(n_nodes, n_free) nodal moments (N·m) per unit upward nodal force: ``moment_matrix @ K⁻¹``."""
+        if self.sparse:                                     # K symmetric: (K⁻¹ Bᵀ)ᵀ, without forming K⁻¹
+            return self.static_solve(self.moment_matrix.toarray().T, overwrite=True).T     # F-ordered, solved in place
         return self.moment_matrix @ self.static_flexibility
 
     @cached_property
@@ -368,23 +422,19 @@ class BridgeModel:
         constant along an element, averaged over the two elements adjacent to a node as the moments are.
         Sign: positive where the (sagging-positive) moment grows with x; under a downward load on a
         simply supported span, positive left of the load and negative right of it."""
-        n_el = self.n_nodes - 1
         le = self.bridge.element_length
         element = self.bridge.element_stiffness()[:, None] * hermite_third_derivative(le)[None, :]   # (n_el, 4)
-        out = np.zeros((self.n_nodes, 2 * self.n_nodes))
-        dofs = 2 * np.arange(n_el)[:, None] + np.arange(4)
-        np.add.at(out, (np.arange(n_el)[:, None], dofs), element)          # the element right of its left node
-        np.add.at(out, (np.arange(n_el)[:, None] + 1, dofs), element)      # ... and left of its right node
-        count = np.full(self.n_nodes, 2.0)
-        count[[0, -1]] = 1.0
-        return (out / count[:, None])[:, self.free_dofs]
+        return _nodal_operator(self.n_nodes, element, element, self.free_dofs, self.sparse)
 
     @cached_property
     def dof_shear_flexibility(self) -> np.ndarray:
         """(2·n_nodes, n_nodes) nodal shear forces (N) per unit upward force on each nodal DOF (zero rows for
         restrained DOFs), as :attr:`dof_moment_flexibility` for moments."""
         out = np.zeros((2 * self.n_nodes, self.n_nodes))
-        out[self.free_dofs] = (self.shear_matrix @ self.static_flexibility).T
+        if self.sparse:
+            out[self.free_dofs] = self.static_solve(self.shear_matrix.toarray().T, overwrite=True)
+        else:
+            out[self.free_dofs] = (self.shear_matrix @ self.static_flexibility).T
         return out
 
     @cached_property
@@ -405,7 +455,7 @@ class BridgeModel:
 
     def deflection_influence(self, x: np.ndarray) -> np.ndarray:
         """Nodal vertical displacements (m, upward positive) for a unit downward force, ``(len(x), n_nodes)``."""
-        return -(self.deflection_matrix @ self.static_flexibility @ self.load_matrix(x)).T
+        return -(self.deflection_matrix @ self.static_solve(self.load_matrix(x))).T
 
 
 def _element_matrices(E: float, I: float, mu: float, le: float) -> tuple[np.ndarray, np.ndarray]:
@@ -421,23 +471,43 @@ def _element_matrices(E: float, I: float, mu: float, le: float) -> tuple[np.ndar
     return k, m
 
 
-def _moment_matrix(n_nodes: int, le: float, EI: np.ndarray) -> np.ndarray:
-    """(n_nodes, 2*n_nodes) nodal moments from all DOFs (element-end curvatures times each element's EI,
-    averaged)."""
+def _nodal_operator(n_nodes: int, left: np.ndarray, right: np.ndarray, free: np.ndarray, sparse: bool):
+    """(n_nodes, n_free) nodal values from the free DOFs: element e contributes ``left[e]`` (4,) over its DOFs to
+    its left node and ``right[e]`` to its right node, averaged over the elements meeting at a node. A
+    ``scipy.sparse`` CSR matrix when ``sparse``."""
     n_el = n_nodes - 1
-    out = np.zeros((n_nodes, 2 * n_nodes))
     elements = np.arange(n_el)
     dofs = 2 * elements[:, None] + np.arange(4)
-    EI = np.asarray(EI, dtype=float)[:, None]
-    np.add.at(out, (elements[:, None], dofs), EI * hermite_curvature(0.0, le))      # left end of each element
-    np.add.at(out, (elements[:, None] + 1, dofs), EI * hermite_curvature(1.0, le))  # right end
     count = np.full(n_nodes, 2.0)
     count[[0, -1]] = 1.0
-    return out / count[:, None]
+    if sparse:
+        rows = np.concatenate([np.repeat(elements, 4), np.repeat(elements + 1, 4)])
+        values = np.concatenate([left.ravel(), right.ravel()]) / count[rows]
+        full = scipy.sparse.coo_matrix((values, (rows, np.concatenate([dofs.ravel(), dofs.ravel()]))),
+                                       shape=(n_nodes, 2 * n_nodes)).tocsc()
+        return full[:, free].tocsr()
+    out = np.zeros((n_nodes, 2 * n_nodes))
+    np.add.at(out, (elements[:, None], dofs), left)          # the element right of its left node
+    np.add.at(out, (elements[:, None] + 1, dofs), right)     # ... and left of its right node
+    return (out / count[:, None])[:, free]
 
 
-def build_bridge_model(bridge: Bridge) -> BridgeModel:
-    """Assemble the FE matrices, modes and Rayleigh damping of ``bridge``."""
+def _moment_matrix(n_nodes: int, le: float, EI: np.ndarray, free: np.ndarray, sparse: bool = False):
+    """(n_nodes, n_free) nodal moments from the free DOFs (element-end curvatures times each element's EI,
+    averaged)."""
+    EI = np.asarray(EI, dtype=float)[:, None]
+    return _nodal_operator(n_nodes, EI * hermite_curvature(0.0, le), EI * hermite_curvature(1.0, le), free, sparse)
+
+
+def build_bridge_model(bridge: Bridge, eigen_solver: str = "auto") -> BridgeModel:
+    """Assemble the FE matrices, modes and Rayleigh damping of ``bridge``.
+
+    ``eigen_solver``: ``"dense"`` (every mode), ``"sparse"`` (sparse matrices, only the lowest modes, more
+    on request: :meth:`BridgeModel.solve_modes`) or ``"auto"`` — dense up to
+    :data:`engine.eigen.DENSE_DOF_LIMIT` free DOFs, sparse beyond (:mod:`engine.eigen`).
+    """
+    if eigen_solver not in ("auto", "dense", "sparse"):
+        raise InputError(f"eigen_solver: must be auto, dense or sparse, got {eigen_solver!r}")
     le = bridge.element_length
     n_el_span = [int(round(s / le)) for s in bridge.spans]
     n_el = sum(n_el_span)
@@ -448,28 +518,34 @@ def build_bridge_model(bridge: Bridge) -> BridgeModel:
     ke, me = _element_matrices(bridge.E, bridge.I, bridge.mass_per_length, le)
     EI = bridge.element_stiffness()                                     # (n_el,) N·m², damage included
     n_dof = 2 * n_nodes
-    K = np.zeros((n_dof, n_dof))
-    M = np.zeros((n_dof, n_dof))
     dofs = 2 * np.arange(n_el)[:, None] + np.arange(4)                  # (n_el, 4) DOFs of each element
     rows, cols = np.broadcast_arrays(dofs[:, :, None], dofs[:, None, :])
-    np.add.at(K, (rows, cols), ke[None] * (EI / (bridge.E * bridge.I))[:, None, None])
-    np.add.at(M, (rows, cols), me)
+    stiffness = ke[None] * (EI / (bridge.E * bridge.I))[:, None, None]
+    diagonal = np.zeros(n_dof)                                          # the supports' springs
     if bridge.rotational_stiffness is not None:                          # rotational springs at the supports
-        K[2 * support_nodes + 1, 2 * support_nodes + 1] += bridge.rotational_stiffness
+        diagonal[2 * support_nodes + 1] += bridge.rotational_stiffness
     if bridge.support_stiffness is None:                                # pinned: no vertical movement
         restrained = 2 * support_nodes
     else:                                                               # vertical springs: the DOF stays free
-        K[2 * support_nodes, 2 * support_nodes] += bridge.support_stiffness
+        diagonal[2 * support_nodes] += bridge.support_stiffness
         restrained = np.zeros(0, dtype=int)
     free_mask = np.ones(n_dof, dtype=bool)
     free_mask[restrained] = False
     free = np.flatnonzero(free_mask)
-    K = K[np.ix_(free, free)]
-    M = M[np.ix_(free, free)]
-
-    omega2, modes = scipy.linalg.eigh(K, M, driver="gvd")     # divide and conquer: all modes, fastest
-    modes = np.ascontiguousarray(modes)
-    omega = np.sqrt(np.maximum(omega2, 0.0))
+    sparse = eigen_solver == "sparse" or (eigen_solver == "auto" and len(free) > eigen.DENSE_DOF_LIMIT)
+    if sparse:
+        K = _sparse_assembly(rows, cols, stiffness, diagonal, n_dof)[free][:, free]
+        M = _sparse_assembly(rows, cols, np.broadcast_to(me, stiffness.shape), np.zeros(n_dof), n_dof)[free][:, free]
+        omega, modes = eigen.sparse_modes(K, M, min(eigen.INITIAL_SPARSE_MODES, len(free) - 1))
+    else:
+        K = np.zeros((n_dof, n_dof))
+        M = np.zeros((n_dof, n_dof))
+        np.add.at(K, (rows, cols), stiffness)
+        np.add.at(M, (rows, cols), me)
+        K[np.arange(n_dof), np.arange(n_dof)] += diagonal
+        K = K[np.ix_(free, free)]
+        M = M[np.ix_(free, free)]
+        omega, modes = eigen.dense_modes(K, M)
     zeta = bridge.damping_ratio
     if len(omega) >= 2:
         w1, w2 = omega[0], omega[1]
@@ -479,7 +555,7 @@ def build_bridge_model(bridge: Bridge) -> BridgeModel:
     beta = 2 * zeta / (w1 + w2)
     C = alpha * M + beta * K
 
-    moment_matrix = _moment_matrix(n_nodes, le, EI)[:, free]
+    moment_matrix = _moment_matrix(n_nodes, le, EI, free, sparse)
     model = BridgeModel(
         bridge=bridge, x_nodes=x_nodes, free_dofs=free, support_nodes=support_nodes,
         M=M, K=K, C=C, omega=omega, modes=modes, alpha=alpha, beta=beta,
@@ -487,6 +563,15 @@ def build_bridge_model(bridge: Bridge) -> BridgeModel:
     )
     model.sections = reference_sections(bridge, x_nodes, support_nodes)
     return model
+
+
+def _sparse_assembly(rows, cols, element_blocks, diagonal, n_dof: int):
+    """CSR matrix (n_dof, n_dof) summing the element blocks at (rows, cols) and ``diagonal``."""
+    everything = np.arange(n_dof)
+    data = np.concatenate([np.ravel(element_blocks), diagonal])
+    return scipy.sparse.coo_matrix((data, (np.concatenate([rows.ravel(), everything]),
+                                           np.concatenate([cols.ravel(), everything]))),
+                                   shape=(n_dof, n_dof)).tocsr()
 
 
 def reference_sections(bridge: Bridge, x_nodes: np.ndarray, support_nodes: np.ndarray) -> tuple[Section, ...]:

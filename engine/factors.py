@@ -29,6 +29,7 @@ from .simulate import Envelope, static_moment_history
 from .vehicle import Vehicle
 
 STATIC_STEP = 0.05  # m, spacing of vehicle positions for the static envelope (plus every node position)
+STATIC_CHUNK_VALUES = 400_000   # position × node values formed at once by the static envelope (3.2 MB)
 
 
 @dataclass
@@ -85,19 +86,41 @@ def _refined_extremes(model: BridgeModel, vehicle: Vehicle, front: np.ndarray, q
                       step: float, end: float, refine_levels: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Front positions used, and the largest and smallest static ``quantity`` at every node over ``front`` and
     ``refine_levels`` ten-times finer grids around the extremes at ``nodes``."""
-    values = _static_moments(model, vehicle, front, quantity)
-    positions, extremes = [front], [values]
+    positions = [front]
+    largest, smallest, best_max, best_min = _extremes(model, vehicle, front, quantity, nodes)
     width = step
     for _ in range(refine_levels):
-        level = extremes[-1][:, nodes]
-        best = _sorted_unique(np.concatenate([positions[-1][np.argmax(level, axis=0)],
-                                              positions[-1][np.argmin(level, axis=0)]]))
+        best = _sorted_unique(np.concatenate([best_max, best_min]))
         fine = _sorted_unique(np.clip((best[:, None] + np.linspace(-width, width, 21)[None, :]).ravel(), 0.0, end))
         positions.append(fine)
-        extremes.append(_static_moments(model, vehicle, fine, quantity))
+        level_max, level_min, best_max, best_min = _extremes(model, vehicle, fine, quantity, nodes)
+        np.maximum(largest, level_max, out=largest)
+        np.minimum(smallest, level_min, out=smallest)
         width /= 10
-    every = np.concatenate(extremes)
-    return np.concatenate(positions), every.max(axis=0), every.min(axis=0)
+    return np.concatenate(positions), largest, smallest
+
+
+def _extremes(model: BridgeModel, vehicle: Vehicle, front: np.ndarray, quantity: str, nodes: list[int]):
+    """Over the front positions ``front`` (m): the largest and smallest static ``quantity`` at every node, and
+    the positions of the first largest and first smallest at ``nodes``; in chunks of positions, so that a
+    long bridge never holds every position's response at once."""
+    chunk = max(1, STATIC_CHUNK_VALUES // model.n_nodes)
+    largest = smallest = best_max = best_min = at_max = at_min = None
+    for first in range(0, len(front), chunk):
+        part = front[first:first + chunk]
+        values = _static_moments(model, vehicle, part, quantity)
+        level, top, bottom = values[:, nodes], values.max(axis=0), values.min(axis=0)
+        i_max, i_min = np.argmax(level, axis=0), np.argmin(level, axis=0)
+        here_max, here_min = level[i_max, np.arange(len(nodes))], level[i_min, np.arange(len(nodes))]
+        if largest is None:
+            largest, smallest, best_max, best_min, at_max, at_min = top, bottom, part[i_max], part[i_min], here_max, here_min
+            continue
+        np.maximum(largest, top, out=largest)
+        np.minimum(smallest, bottom, out=smallest)
+        better_max, better_min = here_max > at_max, here_min < at_min       # strict: the first one stays, as argmax
+        best_max, at_max = np.where(better_max, part[i_max], best_max), np.where(better_max, here_max, at_max)
+        best_min, at_min = np.where(better_min, part[i_min], best_min), np.where(better_min, here_min, at_min)
+    return largest, smallest, best_max, best_min
 
 
 def _sorted_unique(values: np.ndarray) -> np.ndarray:

@@ -2,7 +2,8 @@
 must fit in (README, "Limits").
 
 The estimates count what the engine allocates: the bridge model's dense matrices and its dense
-eigen-solution (``n_free`` free DOFs), and for a crossing its time grid, road profiles and — for
+eigen-solution (``n_free`` free DOFs) — for a long bridge its sparse model's static tables and residual
+flexibility instead (:mod:`engine.eigen`) — and for a crossing its time grid, road profiles and — for
 histories — every per-step output. The time estimates use rates measured on the 2-core machine
 of the README's benchmarks (one core per job); they are orders of magnitude, stated with "≈".
 """
@@ -22,6 +23,10 @@ SECONDS_PER_DOF3 = 3e-9          # dense generalised eigen-solution, one core
 SECONDS_PER_PROFILE_STEP = 4e-7  # one profile through one coupled step with its reduction, one core
 SECONDS_PER_STEP = 5e-6          # what a step costs whatever the number of profiles (one crossing: ~13 ms)
 OVERHEAD = 1.5                   # temporaries on top of the arrays counted
+SPARSE_TABLES = 6                # (n_nodes, n_free) float64 tables of a sparse model's static response
+SECONDS_PER_NODE_DOF = 1.5e-7    # a sparse model's static tables and static envelope, per node and DOF
+SPARSE_RESIDUAL_MATRICES = 6     # (n_free, n_free) arrays of a sparse model's residual flexibility
+SPARSE_MODE_SHARE = 0.1          # kept modes of a long bridge, as a share of its DOF (for the time estimate)
 
 
 @dataclass(frozen=True)
@@ -41,11 +46,22 @@ def model_dofs(bridge) -> tuple[int, int]:
     return nodes, 2 * nodes - pinned
 
 
-def model_estimate(bridge) -> Estimate:
-    """Building the model: its dense matrices and eigen-solution."""
+def model_estimate(bridge, runs: bool = True) -> Estimate:
+    """Building the model: its dense matrices and eigen-solution, or for a long bridge (sparse model, more
+    than :data:`engine.eigen.DENSE_DOF_LIMIT` free DOFs) its static tables (the moment and shear
+    influence of every DOF) and, with ``runs``, the dense residual flexibility a crossing's static
+    correction needs."""
+    from .eigen import DENSE_DOF_LIMIT
+
     nodes, dofs = model_dofs(bridge)
-    return Estimate(f"the model of bridge {bridge.name!r} ({nodes} nodes, {dofs} DOF)",
-                    OVERHEAD * 8.0 * MODEL_DENSE_MATRICES * float(dofs) ** 2, SECONDS_PER_DOF3 * float(dofs) ** 3)
+    what = f"the model of bridge {bridge.name!r} ({nodes} nodes, {dofs} DOF)"
+    if dofs <= DENSE_DOF_LIMIT:
+        return Estimate(what, OVERHEAD * 8.0 * MODEL_DENSE_MATRICES * float(dofs) ** 2, SECONDS_PER_DOF3 * float(dofs) ** 3)
+    floats, seconds = SPARSE_TABLES * float(nodes) * dofs, SECONDS_PER_NODE_DOF * float(nodes) * dofs
+    if runs:
+        floats += SPARSE_RESIDUAL_MATRICES * float(dofs) ** 2
+        seconds += SECONDS_PER_DOF3 * float(dofs) ** 3 * SPARSE_MODE_SHARE
+    return Estimate(what, OVERHEAD * 8.0 * floats, seconds)
 
 
 def crossing_steps(bridge_length: float, vehicle_length: float, speed: float, approach: float, dt: float) -> float:

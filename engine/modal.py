@@ -48,7 +48,7 @@ def mode_count(model: BridgeModel, modes: str | int, dt: float) -> int:
         return n
     if modes == "auto":
         limit = 1.0 / (AUTO_STEPS_PER_PERIOD * dt)
-        kept = int(np.count_nonzero(model.frequencies_hz <= limit))
+        kept = model.count_modes_below(limit)
         if kept == 0:
             f1 = model.frequencies_hz[0]
             raise InputError(f"dt: {dt:g} s is too coarse for the bridge's first mode ({f1:.3g} Hz needs "
@@ -176,9 +176,11 @@ class ModalBasis:
 def modal_basis(model: BridgeModel, modes: str | int = "auto", dt: float = 0.002) -> ModalBasis:
     """The :class:`ModalBasis` of ``model`` for the setting ``modes`` at time step ``dt`` (s).
 
-    Kept with the model: its tables are formed once per model and cut-off.
+    Kept with the model: its tables are formed once per model and cut-off. A sparse model
+    (:attr:`engine.bridge.BridgeModel.sparse`) solves the kept modes first.
     """
     n = mode_count(model, modes, dt)
+    model.solve_modes(n)                       # a sparse model (a long bridge) solves only the modes kept
     bases = model.__dict__.setdefault("_modal_bases", {})
     if n not in bases:
         bases[n] = ModalBasis(model, n)

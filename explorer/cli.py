@@ -262,7 +262,7 @@ def cmd_info(args: argparse.Namespace) -> int:
     if args.scenario is not None:
         return _info_event(args)
     bridge, vehicle = scenario_bridge(args), load_vehicle(args.vehicle)
-    estimate = limits.model_estimate(bridge)
+    estimate = limits.model_estimate(bridge, runs=False)
     limits.check_memory(estimate, max_memory(args))
     announce_long(estimate.seconds, f"building {estimate.what}")
     model = build_bridge_model(bridge)
@@ -288,7 +288,7 @@ def _info_event(args: argparse.Namespace) -> int:
             option = name.replace("_", "-")
             raise InputError(f"{option}: --{option} does not apply with --scenario (the scenario file sets it)")
     event = load_event(args.scenario)
-    estimate = limits.model_estimate(event.bridge)
+    estimate = limits.model_estimate(event.bridge, runs=False)
     limits.check_memory(estimate, max_memory(args))
     announce_long(estimate.seconds, f"building {estimate.what}")
     model = build_bridge_model(event.bridge)

@@ -55,7 +55,7 @@ def cases(folder):
         (["run", "--ramp", "0.05", "1", "--shape-at", "-500"], "shape-at: the ramp at x = -500..-499 m is off"),
         (["run", "--bridge", bridge(folder, "one-element.toml", "0.5")], "span 1: 0.5 m is 1 element(s) of 0.5 m"),
         (["run", "--bridge", bridge(folder, "many.toml", ", ".join(["15.0"] * 1000))],
-         "max-memory: the model of bridge 'many' (30001 nodes, 59001 DOF) would need ≈ 389 GiB"),
+         "max-memory: the model of bridge 'many' (30001 nodes, 59001 DOF) would need ≈ 352 GiB"),
         (["info", "--bridge", bridge(folder, "fine.toml", element="0.001")], "max-memory: the model of bridge 'fine'"),
         (["run", "--bridge", bridge(folder, "fine2.toml", element="0.001")], "more than one element (0.001 m)"),
         (["run", "--bridge", bridge(folder, "long.toml", "1e5")], "max-memory: the model of bridge 'long'"),
