@@ -172,10 +172,16 @@ def residual_lines(table, element, shape, out):
 def static_moments(table, X, P, length, le, out):
     """``out[t, node] = −Σ_i P_i Σ_d N_d(ξ_i) table[dof_d, node]``: nodal values of the static axle loads
     ``P`` (N, downward) standing at positions ``X[t]`` (m); ``table`` (2·n_nodes, n_nodes) is the response
-    to unit upward nodal forces (:attr:`engine.bridge.BridgeModel.moment_flexibility`, expanded)."""
+    to unit upward nodal forces (:attr:`engine.bridge.BridgeModel.moment_flexibility`, expanded). Rows
+    with no axle on the deck are not written: ``out`` must come zeroed."""
     n_el = table.shape[0] // 2 - 1
     n_nodes = table.shape[1]
     for t in range(X.shape[0]):
+        loaded = False
+        for i in range(X.shape[1]):
+            loaded = loaded or 0.0 <= X[t, i] <= length
+        if not loaded:
+            continue
         line = out[t]
         for node in range(n_nodes):
             line[node] = 0.0

@@ -77,6 +77,8 @@ class RunResult:
         wheel is above the surface by that much (0 for a moving force).
     contact_model : ``"bilateral"`` or ``"unilateral"``; n_modes : bridge modes integrated.
     unsettled_steps : (n_p,) steps whose contact set did not settle (always 0 for bilateral).
+    first_moving : time index before which the bridge is exactly at rest (no axle has reached the deck):
+        ``deflection``, ``moments`` and ``shears`` (and the static ones) are exactly zero there.
     """
 
     speed: float
@@ -100,6 +102,7 @@ class RunResult:
     contact_model: str = "bilateral"
     n_modes: int = 0
     unsettled_steps: np.ndarray | None = None
+    first_moving: int = 0
 
     @property
     def n_profiles(self) -> int:
@@ -134,7 +137,7 @@ def static_moment_history(model: BridgeModel, vehicle: Vehicle, X: np.ndarray, q
     weighted by its static load.
     """
     X = np.ascontiguousarray(X, dtype=float)
-    out = np.empty((X.shape[0], model.n_nodes))
+    out = np.zeros((X.shape[0], model.n_nodes))         # rows with no axle on the deck stay untouched
     table = model.dof_moment_flexibility if quantity == "moment" else model.dof_shear_flexibility
     kernel.static_moments(table, X, vehicle.static_loads.astype(float), float(model.length),
                           float(model.bridge.element_length), out)
@@ -185,10 +188,17 @@ def simulate(model: BridgeModel, vehicle: Vehicle, speed: float, road: RoadProfi
         static_loads=vehicle.static_loads, vehicle_displacements=h.vehicle_displacements,
         vehicle_velocities=h.vehicle_velocities, road_heights=h.road_heights, in_contact=h.in_contact,
         compression=h.compression, contact_model=contact, n_modes=c.basis.n_modes, unsettled_steps=unsettled,
+        first_moving=c.first_coupled + 1,
     )
-    check_finite_result("run", result.deflection, result.moments, result.shears, result.contact_forces,
-                        result.vehicle_displacements)
+    check_finite_run(result)
     return result
+
+
+def check_finite_run(result: RunResult) -> None:
+    """``FloatingPointError`` if a result of the run is NaN or inf (the bridge's only where it moves)."""
+    moving = slice(result.first_moving, None)
+    check_finite_result("run", result.deflection[:, moving], result.moments[:, moving], result.shears[:, moving],
+                        result.contact_forces, result.vehicle_displacements)
 
 
 @dataclass
@@ -213,9 +223,18 @@ class Envelope:
 
     @classmethod
     def from_run(cls, run: RunResult) -> "Envelope":
-        """Envelope of a :class:`RunResult` (the same moments as :func:`simulate_envelope`, and shear)."""
-        return cls(run.moments.max(axis=1), run.moments.min(axis=1), run.deflection.min(axis=1),
-                   run.contact_forces.min(axis=1), run.shears.max(axis=1), run.shears.min(axis=1))
+        """Envelope of a :class:`RunResult` (the same moments as :func:`simulate_envelope`, and shear).
+
+        Read only where the bridge moves (``run.first_moving`` on); the zeros of its rest before count."""
+        moving = slice(run.first_moving, None)
+        moments, shears, deflection = run.moments[:, moving], run.shears[:, moving], run.deflection[:, moving]
+        extremes = [moments.max(axis=1), moments.min(axis=1), deflection.min(axis=1), shears.max(axis=1),
+                    shears.min(axis=1)]
+        if run.first_moving > 0:                     # the bridge at rest: zero moments, shears and deflections
+            for extreme, keep in zip(extremes, (np.maximum, np.minimum, np.minimum, np.maximum, np.minimum)):
+                keep(extreme, 0.0, out=extreme)
+        moment_max, moment_min, deflection_min, shear_max, shear_min = extremes
+        return cls(moment_max, moment_min, deflection_min, run.contact_forces.min(axis=1), shear_max, shear_min)
 
 
 def simulate_envelope(model: BridgeModel, vehicle: Vehicle, speed: float, road: RoadProfile,

@@ -31,7 +31,7 @@ import scipy.linalg
 
 from .bridge import Bridge, BridgeModel, build_bridge_model
 from .coupling import system_tables
-from .errors import InputError, check_finite_result
+from .errors import InputError
 from .factors import STATIC_STEP, Factors, StaticEnvelope, amplification_factors, shear_sections, static_envelope
 from .integrators import WILSON_THETA, Integrator, make_integrator
 from .march import Crossing, check_contact, crossing_steps, first_coupled_step, march
@@ -40,7 +40,7 @@ from .reducers import Histories
 from .road import RoadProfile
 from .scenario import (DEFAULT_CONTACT, DEFAULT_MODES, KMH, RoadSpec, _generated_road, check_step_length,
                        check_vehicle_resolved)
-from .simulate import Envelope, RunResult, static_moment_history
+from .simulate import Envelope, RunResult, check_finite_run, static_moment_history
 from .validation import non_negative, number, positive
 from .vehicle import Vehicle
 
@@ -395,9 +395,9 @@ def simulate_event(model: BridgeModel, event: Event, road: RoadProfile, integrat
         static_loads=convoy.static_loads, vehicle_displacements=h.vehicle_displacements,
         vehicle_velocities=h.vehicle_velocities, road_heights=h.road_heights, in_contact=h.in_contact,
         compression=h.compression, contact_model=event.contact, n_modes=c.basis.n_modes, unsettled_steps=unsettled,
+        first_moving=c.first_coupled + 1,
     )
-    check_finite_result("run", result.deflection, result.moments, result.shears, result.contact_forces,
-                        result.vehicle_displacements)
+    check_finite_run(result)
     return result
 
 

@@ -12,7 +12,7 @@ from engine.integrators import newmark, wilson
 from engine.presets import load_bridge, load_vehicle
 from engine.road import iso8608_profiles
 from engine.dense import simulate_dense
-from engine.simulate import Envelope, path_extent, simulate, simulate_envelope
+from engine.simulate import Envelope, check_finite_run, path_extent, simulate, simulate_envelope
 
 VEHICLES = ["2-axle", "5-axle", "sprung-mass", "moving-force"]
 INTEGRATORS = {"wilson": lambda: wilson(0.005), "newmark": lambda: newmark(0.005)}
@@ -161,3 +161,29 @@ def test_fast_equals_dense_across_block_boundaries(two_span):
     on_deck = np.any((fast.axle_positions >= 0) & (fast.axle_positions <= two_span.length), axis=1)
     assert np.count_nonzero(on_deck) > 2048
     _assert_same(fast, ref, veh, 1e-9)
+
+
+@pytest.mark.parametrize("approach", [0.0, 7.0])
+def test_the_bridge_is_exactly_at_rest_before_first_moving(two_span, approach):
+    """Before an axle reaches the deck the bridge does not move at all; the envelope, which reads only the
+    rows from ``first_moving`` on, is the envelope of every row."""
+    vehicle = load_vehicle("5-axle")
+    run = simulate(two_span, vehicle, SPEED, _road(two_span, vehicle, SPEED, approach, 0.005, n_profiles=2),
+                   approach, wilson(0.005))
+    first_axle = run.axle_positions[:, 0]
+    assert run.first_moving == int(np.argmax(first_axle[1:] >= 0.0)) + 1      # the step that brings it on
+    assert (run.first_moving > 3) == (approach > 0)
+    for name in ("moments", "shears", "deflection", "static_moments", "static_shears"):
+        history = getattr(run, name)
+        rest = history[:, :run.first_moving] if history.ndim == 3 else history[:run.first_moving]
+        assert np.all(rest == 0.0), name
+    assert np.any(run.moments[:, run.first_moving] != 0.0)
+    envelope = Envelope.from_run(run)
+    np.testing.assert_array_equal(envelope.moment_max, run.moments.max(axis=1))
+    np.testing.assert_array_equal(envelope.moment_min, run.moments.min(axis=1))
+    np.testing.assert_array_equal(envelope.shear_max, run.shears.max(axis=1))
+    np.testing.assert_array_equal(envelope.shear_min, run.shears.min(axis=1))
+    np.testing.assert_array_equal(envelope.deflection_min, run.deflection.min(axis=1))
+    run.moments[1, run.first_moving, 3] = np.nan                 # the first row that may move is checked
+    with pytest.raises(FloatingPointError, match="run: the result contains NaN or inf"):
+        check_finite_run(run)
