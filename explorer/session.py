@@ -123,23 +123,64 @@ def validate_spans(spans, shown=None) -> tuple[float, ...]:
     return tuple(float(s) for s in spans)
 
 
-SESSION_SECONDS = 10.0    # a session's run (model included) must take less than this, estimated
-SESSION_MEMORY_GIB = 1.0  # ... and fit in this much memory: a lecture hall shares one server
+INTERACTIVE_SECONDS = 10.0      # s: a run (model included) estimated within this ...
+INTERACTIVE_MEMORY_GIB = 1.0    # GiB: ... and this is computed at once, on the session's worker thread
+BACKGROUND_SECONDS = 180.0      # s: a longer run is computed in the background (progress bar, Cancel) up to this ...
+BACKGROUND_MEMORY_GIB = 2.0     # GiB: ... and this; past either it is refused: a lecture hall shares one server
+# s per time step and node: the explorer keeps every node's moment and deflection at every step, which the
+# engine's crossing estimate does not count (measured on the README's machine: 2.9e-7 to 3.2e-7 for five
+# 60 m spans at 5 and 10 km/h; rounded up for a busy machine)
+HISTORY_SECONDS_PER_NODE_STEP = 4e-7
 
 
-def check_session_budget(settings: Settings) -> None:
-    """Refuse a run whose estimate (:mod:`engine.limits`: model and crossing with histories) exceeds a
-    session's budget, saying what it would cost and what makes it smaller."""
+@dataclass(frozen=True)
+class RunCost:
+    """A session run's estimate: ``seconds`` (s, model included) and ``bytes`` of memory."""
+
+    seconds: float
+    bytes: float
+
+    @property
+    def background(self) -> bool:
+        """True past the interactive budget (:data:`INTERACTIVE_SECONDS`, :data:`INTERACTIVE_MEMORY_GIB`)."""
+        from engine.limits import GIB
+
+        return self.seconds > INTERACTIVE_SECONDS or self.bytes > INTERACTIVE_MEMORY_GIB * GIB
+
+    def describe(self) -> str:
+        """``≈ 40 s and ≈ 1.8 GiB``."""
+        from engine.limits import approx, format_duration
+
+        return f"{format_duration(self.seconds)} and {approx(self.bytes)}"
+
+
+def run_cost(settings: Settings) -> RunCost:
+    """The estimate of a session's run of ``settings`` (s, bytes; :mod:`engine.limits`: the model and the
+    crossing with histories, plus :data:`HISTORY_SECONDS_PER_NODE_STEP` for every node's histories)."""
     from engine import limits
 
     bridge, vehicle = bridge_for(settings.spans), load_vehicle(settings.vehicle)
+    speed = settings.speed_kmh * KMH
     model = limits.model_estimate(bridge)
-    run = limits.run_estimate(bridge, vehicle, settings.speed_kmh * KMH, APPROACH_M, 0.002, 1, histories=True)
-    seconds, memory = model.seconds + run.seconds, model.bytes + run.bytes
-    if seconds > SESSION_SECONDS or memory > SESSION_MEMORY_GIB * limits.GIB:
-        raise InputError(f"run: this run would take {limits.format_duration(seconds)} and {limits.approx(memory)}, "
-                         f"more than a session may use ({SESSION_SECONDS:g} s, {SESSION_MEMORY_GIB:g} GiB); "
-                         f"choose a higher speed or shorter spans")
+    run = limits.run_estimate(bridge, vehicle, speed, APPROACH_M, 0.002, 1, histories=True)
+    steps = limits.crossing_steps(sum(bridge.spans), vehicle.length, speed, APPROACH_M, 0.002)
+    nodes, _ = limits.model_dofs(bridge)
+    seconds = model.seconds + run.seconds + HISTORY_SECONDS_PER_NODE_STEP * steps * nodes
+    return RunCost(seconds, model.bytes + run.bytes)
+
+
+def check_session_budget(settings: Settings) -> RunCost:
+    """The estimate of a run of ``settings`` (:func:`run_cost`); :class:`InputError` past the background
+    budget (:data:`BACKGROUND_SECONDS`, :data:`BACKGROUND_MEMORY_GIB`), saying what it would cost and what
+    makes it smaller. A run past the interactive budget only is computed in the background."""
+    from engine import limits
+
+    cost = run_cost(settings)
+    if cost.seconds > BACKGROUND_SECONDS or cost.bytes > BACKGROUND_MEMORY_GIB * limits.GIB:
+        raise InputError(f"run: this run would take {cost.describe()}, more than a session may use "
+                         f"({BACKGROUND_SECONDS / 60:g} min and {BACKGROUND_MEMORY_GIB:g} GiB, "
+                         f"in the background); choose a higher speed or shorter spans")
+    return cost
 
 
 def validate(settings: Settings) -> Settings:
@@ -195,12 +236,22 @@ class Simulator:
 
     ``on_ready(run, settings, generation)`` is called on the worker thread when a run for the
     most recent request is ready; ``on_error(message, generation)`` when it failed.
+
+    A run within the interactive budget (:func:`run_cost`) is computed on the worker thread; one past
+    it (but within the background budget, :func:`check_session_budget`) in a child process, an
+    :class:`explorer.background.BackgroundRun` shown as :attr:`background` while it runs: a newer
+    request kills it at once, and so does :meth:`cancel_background`. ``gate``: a
+    :class:`threading.Event` every background child waits for before it starts (tests).
     """
 
     on_ready: Callable[[ScenarioRun, Settings, int], None]
     on_error: Callable[[str, int], None] = lambda message, generation: None
     runs_started: int = 0
     runs_discarded: int = 0
+    runs_cancelled: int = 0              # background runs killed (cancelled, superseded or closed)
+    background: object = None            # the BackgroundRun in progress, or None
+    finished_background: list = field(default_factory=list)   # the last BackgroundRuns that ended, in order
+    gate: object = None
     _pending: Settings | None = None
     _generation: int = 0
     _lock: threading.Lock = field(default_factory=threading.Lock)
@@ -216,6 +267,9 @@ class Simulator:
             self._generation += 1
             self._pending = settings
             generation = self._generation
+            job = self.background
+        if job is not None:          # superseded: the newer request wins at once
+            job.cancel()
         self._wake.set()
         if self._thread is None:
             self._thread = threading.Thread(target=self._work, name="vbi-simulator", daemon=True)
@@ -232,8 +286,19 @@ class Simulator:
         with self._lock:
             return self._pending is None and not self._running
 
+    def cancel_background(self):
+        """Kill the background run in progress; returns its settings, or ``None`` if there was none
+        (or it had just finished)."""
+        with self._lock:
+            job = self.background
+        return job.settings if job is not None and job.cancel() else None
+
     def stop(self) -> None:
         self._stop = True
+        with self._lock:
+            job = self.background
+        if job is not None:
+            job.cancel()
         self._wake.set()
 
     def _work(self) -> None:
@@ -254,7 +319,10 @@ class Simulator:
     def _run(self, settings: Settings, generation: int) -> None:
         self.runs_started += 1
         try:
-            run = simulate(settings)
+            cost = run_cost(settings)
+            run = self._background(settings, generation, cost) if cost.background else simulate(settings)
+            if run is None:                  # cancelled or superseded
+                return
         except (InputError, FloatingPointError) as exc:
             if generation == self._generation:
                 self.on_error(str(exc), generation)
@@ -263,6 +331,28 @@ class Simulator:
             self.runs_discarded += 1
             return
         self.on_ready(run, settings, generation)
+
+    def _background(self, settings: Settings, generation: int, cost: RunCost) -> ScenarioRun | None:
+        """The run of ``settings`` in a child process (:class:`explorer.background.BackgroundRun`), or
+        ``None`` when it was cancelled or superseded before it finished."""
+        from .background import BackgroundRun
+
+        job = BackgroundRun(settings, cost.seconds, self.gate)
+        with self._lock:
+            self.background = job
+        try:
+            while not job.wait(0.05):
+                if generation != self._generation or self._stop:
+                    job.cancel()
+            if job.state == "cancelled":
+                self.runs_cancelled += 1
+                return None
+            return job.result()
+        finally:
+            with self._lock:
+                self.background = None
+                self.finished_background = [*self.finished_background[-9:], job]   # the last ten
+            job.close()
 
 
 @dataclass
