@@ -120,6 +120,21 @@ class ClientSession:
             self.requested_at = time.perf_counter()    # the panel says "Computing…" from then on
             return generation
 
+    def cancel_background(self) -> bool:
+        """Stop the run computed in the background (Cancel): its child process is killed, the run shown
+        stays, and the settings in force — shown in the controls — are those of the run shown again
+        (unless a newer request is queued). False when no background run was in progress."""
+        with self._request_lock:
+            cancelled = self.simulator.cancel_background()
+            if cancelled is None:
+                return False
+            if self.settings == cancelled and self.run_settings is not None:
+                self.settings = self.run_settings
+                self.sync_controls(self.run_settings)
+            self.panels.status.content = (f"**Cancelled**: the run at {cancelled.speed_kmh:g} km/h was stopped; "
+                                          "the run shown stays")
+            return True
+
     def settled(self) -> bool:
         """True when no re-simulation is queued or running and no finished run waits to be swapped in."""
         idle = self.simulator.idle        # first: a run handed on before this is already pending below

@@ -174,6 +174,10 @@ def wire(session) -> None:
 
     _wire_sweep_and_recording(session)
 
+    @p.background_cancel.on_click
+    def _(event) -> None:               # stop the run computed in the background
+        session.cancel_background()
+
 
 def _wire_sweep_and_recording(session) -> None:
     """The Speed sweep folder's Run and Load buttons and the Recording folder's Save button."""

@@ -272,6 +272,10 @@ class Panels:
             self.seed = gui.add_number("Profile seed", defaults.seed, min=ss.SEED[0], max=ss.SEED[1], step=1)
             self.new_profile = gui.add_button("New profile", hint="next seed")
             self.status = gui.add_markdown("")
+            # a run past the interactive budget, computed in the background (explorer.background)
+            self.background_progress = gui.add_progress_bar(0.0, visible=False, animated=True)
+            self.background_cancel = gui.add_button("Cancel run", visible=False, color="red", icon=viser.Icon.X,
+                                                    hint="stop the run computed in the background; the run shown stays")
             self.event_note = gui.add_markdown("")    # vbi explore --scenario: the controls the file sets
         with gui.add_folder("Compare"):
             self.compare = gui.add_checkbox("Compare", False,

@@ -13,6 +13,7 @@ from __future__ import annotations
 import dataclasses
 import time
 
+from engine.limits import format_duration
 from engine.scenario import ScenarioRun
 
 from . import compare as cmp
@@ -168,14 +169,35 @@ def add_to_speed_curve(session, run: ScenarioRun, settings: ss.Settings) -> None
 
 def show_computing(session, now: float) -> None:
     """While a requested run is being computed, say so in the panel with the time (s) it has taken
-    since the request (``now`` is :func:`time.perf_counter`'s); a rejection message is never
-    overwritten, and the swap-in clears the line."""
+    since the request (``now`` is :func:`time.perf_counter`'s); a run computed in the background
+    (:class:`explorer.background.BackgroundRun`) also shows its progress bar — the time elapsed over its
+    estimate — and the Cancel button. A rejection message is never overwritten, and the swap-in clears
+    the line."""
     status = session.panels.status
+    job = session.simulator.background
+    show_background(session.panels, job)
     if not session.simulator.idle:
+        if job is not None:
+            text = (f"Computing in the background… {job.elapsed:.0f} s of {format_duration(job.estimate_s)} "
+                    "estimated (a run past the interactive budget; Cancel stops it, the run shown stays)")
+        else:
+            text = f"Computing… {now - getattr(session, 'requested_at', now):.1f} s"
         if not status.content or status.content.startswith("Computing"):
-            status.content = f"Computing… {now - getattr(session, 'requested_at', now):.1f} s"
+            status.content = text
     elif status.content.startswith("Computing"):
         status.content = ""
+
+
+def show_background(panels, job) -> None:
+    """The progress bar (percent of the estimate) and the Cancel button of ``job``, or both hidden (``None``)."""
+    visible = job is not None
+    if visible:
+        value = round(job.progress(), 1)
+        if panels.background_progress.value != value:
+            panels.background_progress.value = value
+    if panels.background_progress.visible != visible:
+        panels.background_progress.visible = visible
+        panels.background_cancel.visible = visible
 
 
 def stream(session) -> None:
