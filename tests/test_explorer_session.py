@@ -195,7 +195,8 @@ def test_a_run_past_the_session_budget_is_refused_with_its_estimate():
     server; it is refused before anything is built, the same layout at 60 km/h is not."""
     heavy = ss.Settings(spans=(60.0,) * 5, speed_kmh=5.0, vehicle="5-axle")
     with pytest.raises(InputError, match=r"^run: this run would take ≈ .* and ≈ 3\.\d+ GiB, more than a session "
-                                         r"may use \(10 s, 1 GiB\); choose a higher speed or shorter spans$"):
+                                         r"may use \(3 min and 2 GiB, in the background\); choose a higher speed "
+                                         r"or shorter spans$"):
         ss.validate(heavy)
     sim = ss.Simulator(on_ready=lambda *a: None)
     with pytest.raises(InputError):
