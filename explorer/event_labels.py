@@ -51,10 +51,10 @@ def start_time(run) -> float:
     return float(run.result.time[k])
 
 
-def home_view(run) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+def home_view(run, **frame) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
     """Camera ``(position, look_at)`` (m) framing the bridge and the vehicles as they reach it: the view of
-    :func:`explorer.scene.home_view` over the deck widened by the longest vehicle and :data:`FRAME_MARGIN_M`
-    at both ends."""
+    :func:`explorer.scene.home_view` (``frame``: its ``aspect`` and ``visible``) over the deck widened by the
+    longest vehicle and :data:`FRAME_MARGIN_M` at both ends."""
     margin = max(ev.vehicle.length for ev in run.event.vehicles) + FRAME_MARGIN_M
-    (px, py, pz), (lx, ly, lz) = geo.home_view(run.model.length + 2 * margin)
+    (px, py, pz), (lx, ly, lz) = geo.home_view(run.model.length + 2 * margin, **frame)
     return (px - margin, py, pz), (lx - margin, ly, lz)

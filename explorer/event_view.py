@@ -139,11 +139,10 @@ def install(session, run) -> None:
 
 
 def home_camera(camera, run) -> None:
-    """Put ``camera`` at the event's :func:`home_view`."""
-    position, look_at = home_view(run)
-    camera.up_direction = (0.0, 0.0, 1.0)
-    camera.position = position
-    camera.look_at = look_at
+    """Put ``camera`` at the event's :func:`home_view` (:func:`explorer.streaming.home_camera`)."""
+    from .streaming import home_camera as home
+
+    home(camera, run)
 
 
 def locked_controls(panels) -> tuple:

@@ -226,6 +226,8 @@ _LIFT_OFF = up.Series(label="lift-off", scale="lift", stroke="rgba(224, 49, 49, 
 
 PANEL_WIDTH_PX = 384        # viser's control_width "large" (24 em of 16 px), set server-wide in explorer.app
 PROJECTOR_WIDTH_PX = 600    # the panel's width in projector mode
+PLOTS_WIDTH_PX = 400        # the Plots panel (docked at the left edge: the speed curve and the histories)
+AFTER_PLOTS = 1e15          # GUI order of the history plots' options: after every plot (viser's counter is lower)
 PROJECTOR_LINE_SCALE = 2.5  # × plot line widths in projector mode
 # Projector mode's fonts: Mantine's size variables (every label, input, markdown text and plot legend of
 # the panel uses them) raised inside the control panel only
@@ -304,19 +306,27 @@ class Panels:
             self.readout = gui.add_markdown("Simulating …")
             self.events = gui.add_dropdown("Loss of contact", (NO_EVENTS,), initial_value=NO_EVENTS,
                                            hint="every interval a wheel lost contact: choose one to go there (paused)")
-        self.speed_curve_holder = gui.add_folder("Speed curve")   # every run shown: its main factor at its speed
+        # the plots in a panel of their own docked at the window's left edge, the controls docked at its
+        # right edge: the speed curve and the history plots beside the scene and the controls (none below
+        # the controls' fold), the scene between them and covered by neither (explorer.scene.home_view)
+        self.plot_panel = gui.add_panel()
+        with self.plot_panel.add_tab("Plots", viser.Icon.CHART_LINE):
+            self.speed_curve_holder = gui.add_folder("Speed curve")   # every run shown: its main factor at its speed
+            self.plots = gui.add_folder("Histories")
+        self.plot_panel.dock_left()
+        self.plot_panel.set_width(PLOTS_WIDTH_PX)
+        gui.main_panel.dock_right()
         self.speed_curve_plot = None
         self._speed_curve_labels: tuple = ()
-        self.plots = gui.add_folder("Histories")
-        with self.plots:
-            self.show_approach = gui.add_checkbox("Show approach", False,
+        with self.plots:            # the plots' options under the plots (built later, see build_plots)
+            self.show_approach = gui.add_checkbox("Show approach", False, order=AFTER_PLOTS,
                                                   hint="plot the whole run, the approach included")
-            self.x_axis = gui.add_dropdown("x axis", tuple(X_AXES), initial_value="time",
+            self.x_axis = gui.add_dropdown("x axis", tuple(X_AXES), initial_value="time", order=AFTER_PLOTS + 1,
                                            hint="time, or the front axle's position (m from the bridge's left end)")
-            self.tall_plots = gui.add_checkbox("Taller plots", False,
+            self.tall_plots = gui.add_checkbox("Taller plots", False, order=AFTER_PLOTS + 2,
                                                hint="every history plot twice as tall (the corner button of a plot "
                                                     "opens it large)")
-            self.plots_status = gui.add_markdown("")     # a rejected x axis or plot height
+            self.plots_status = gui.add_markdown("", order=AFTER_PLOTS + 3)   # a rejected x axis or plot height
         with gui.add_folder("Speed sweep", expand_by_default=False):
             self.sweep_from = gui.add_number("From [km/h]", 40.0, min=ss.SPEED_KMH[0], max=ss.SPEED_KMH[1], step=5.0)
             self.sweep_to = gui.add_number("To [km/h]", 140.0, min=ss.SPEED_KMH[0], max=ss.SPEED_KMH[1], step=5.0)

@@ -152,13 +152,29 @@ def surface_height(x: np.ndarray, road_x: np.ndarray, road_heights: np.ndarray, 
     return scale.road * r + scale.deck * deck_deflection_at(x, x_nodes, deflection)
 
 
-def home_view(length: float) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
-    """Camera ``(position, look_at)`` (m, z up) that shows a bridge of ``length`` m whole: from the front
-    (negative y) and above, at a distance growing with the length, looking at 0.7 L so that the deck
-    sits in the left part of the view (the control panel covers the right). With the viewer's 75°
-    vertical field of view the ends stay inside a 16:10 canvas for any length, and a 5 m deck still
-    spans about a seventh of its width (``tests/test_explorer_scene.py``)."""
-    return (0.45 * length, -(0.9 * length + 8.0), 0.12 * length + 4.0), (0.7 * length, 0.0, -1.5)
+HOME_ASPECT = 610 / 900      # the scene's canvas between the docked panels of a 1400 × 900 window (width / height)
+HOME_MARGIN_M = 4.0          # road shown beyond each end of the deck (m)
+HOME_EDGE_NDC = 0.08         # room kept at the canvas's left and right edges (normalised device coordinates)
+HOME_ELEVATION = np.radians(20.0)   # the home view looks down at the deck at this angle
+VIEW_FOV = np.radians(75.0)  # the viewer's vertical field of view
+
+
+def home_view(length: float, aspect: float = HOME_ASPECT,
+              visible: float = 1.0) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """Camera ``(position, look_at)`` (m, z up) that shows a bridge of ``length`` m whole, with
+    :data:`HOME_MARGIN_M` of road beyond each end, in a canvas of ``aspect`` (width / height) — in its
+    left ``visible`` fraction (1: the whole canvas, which the explorer's docked panels leave free).
+    From the front (negative y), :data:`HOME_ELEVATION` above the deck, at the distance at which the
+    deck and its margins fill that part less :data:`HOME_EDGE_NDC` at each side (a pinhole camera with
+    the viewer's 75° vertical field of view; ``tests/test_explorer_scene.py``)."""
+    f = 1.0 / np.tan(VIEW_FOV / 2)
+    span = length + 2 * HOME_MARGIN_M
+    width_ndc = 2 * visible - 2 * HOME_EDGE_NDC          # from -1 + edge to 2 visible - 1 - edge
+    depth = f * span / (width_ndc * aspect)
+    x_look = -HOME_MARGIN_M + (1 - HOME_EDGE_NDC) * span / width_ndc
+    z_look = -1.5
+    position = (x_look, -depth * np.cos(HOME_ELEVATION), z_look + depth * np.sin(HOME_ELEVATION))
+    return tuple(float(v) for v in position), (float(x_look), 0.0, z_look)
 
 
 def display_grid(x_start: float, x_end: float, step: float = DISPLAY_STEP) -> np.ndarray:

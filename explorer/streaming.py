@@ -13,6 +13,8 @@ from __future__ import annotations
 import dataclasses
 import time
 
+import numpy as np
+
 from engine.limits import format_duration
 from engine.scenario import ScenarioRun
 
@@ -25,7 +27,7 @@ from .scene_view import shown_road_heights
 
 FRAME_RATE = 40.0        # frames per second streamed to the browser
 SLOW_RATE = 8.0          # per second: plot markers, time slider, clock text
-FOLLOW_AHEAD_M = 4.0     # the follow camera looks this far ahead of the truck (the panel covers the right)
+FOLLOW_AHEAD_M = 0.0     # the follow camera looks this far ahead of the truck (0: no panel covers the scene)
 
 
 def run_key(run: ScenarioRun) -> tuple:
@@ -33,16 +35,45 @@ def run_key(run: ScenarioRun) -> tuple:
     return (run.model.bridge.spans, run.scenario.vehicle.name, run.scenario.approach)
 
 
+def home_frame(camera) -> dict:
+    """The canvas the home view frames: ``{"aspect"}``, ``camera``'s width / height (the whole canvas is
+    free: the Plots and control panels are docked beside it); :func:`explorer.scene.home_view`'s default
+    until the browser has sent its size."""
+    try:
+        width, height = float(camera.image_width), float(camera.image_height)
+    except AssertionError:            # no camera message from the browser yet
+        return {"aspect": geo.HOME_ASPECT}
+    return {"aspect": width / height if width > 0 and height > 0 else geo.HOME_ASPECT}
+
+
 def home_camera(camera, run: ScenarioRun) -> None:
     """Put ``camera`` (a client's) at the home view (:func:`explorer.scene.home_view`): the whole
-    bridge from the front and above (an event's: :func:`explorer.event_view.home_view`)."""
+    bridge from the front and above (an event's: :func:`explorer.event_view.home_view`), for the
+    canvas's shape. While the camera stays there, a canvas of another shape (the panels docked, projector
+    mode's wider panel, the window resized) is framed again."""
+    frame = home_frame(camera)
     if event_view.is_event(run):
-        event_view.home_camera(camera, run)
-        return
-    position, look_at = geo.home_view(run.model.length)
+        position, look_at = event_view.home_view(run, **frame)
+    else:
+        position, look_at = geo.home_view(run.model.length, **frame)
     camera.up_direction = (0.0, 0.0, 1.0)
     camera.position = position
     camera.look_at = look_at
+    if getattr(camera, "_vbi_home", None) is None:
+        camera.on_update(_refit_home)
+    camera._vbi_home = {"run": run, "frame": frame, "position": position, "look_at": look_at}
+
+
+def _refit_home(camera) -> None:
+    """The camera's update callback: a canvas of another shape while the camera is still at the home view
+    put there → the home view for the new shape."""
+    home = getattr(camera, "_vbi_home", None)
+    if home is None or home_frame(camera) == home["frame"]:
+        return
+    at_home = all(np.allclose(np.asarray(now, float), want, rtol=1e-3, atol=1e-3)
+                  for now, want in ((camera.position, home["position"]), (camera.look_at, home["look_at"])))
+    if at_home:
+        home_camera(camera, home["run"])
 
 
 def follow_camera(camera, pose: geo.TruckPose) -> None:

@@ -73,10 +73,11 @@ def app(tmp_path_factory):
     explorer.stop()
 
 
-def open_tab(browser, app):
-    """A new browser context on the explorer; returns (context, page, its server-side session)."""
+def open_tab(browser, app, viewport=None):
+    """A new browser context on the explorer (1100 × 680 unless ``viewport`` says otherwise); returns
+    (context, page, its server-side session)."""
     before = set(app.sessions)
-    context = browser.new_context(viewport={"width": 1100, "height": 680})
+    context = browser.new_context(viewport=viewport or {"width": 1100, "height": 680})
     page = context.new_page()
     page.set_default_timeout(TIMEOUT * 1000)
     page.goto(app.url, wait_until="domcontentloaded")
@@ -138,10 +139,18 @@ def project(camera, point) -> tuple[float, float]:
     return (x_ndc + 1) / 2 * camera.image_width, (1 - y_ndc) / 2 * camera.image_height
 
 
+# the 3D scene's canvas in the page (CSS pixels): the largest canvas that is not a plot's
+SCENE_CANVAS = """() => { const c = [...document.querySelectorAll('canvas')].filter(c => !c.closest('.uplot'))
+  .sort((a, b) => b.width * b.height - a.width * a.height)[0]; const r = c.getBoundingClientRect();
+  return {x: r.left, y: r.top, width: r.width, height: r.height}; }"""
+
+
 def screenshot_pixels(page) -> np.ndarray:
+    """The pixels of the scene's canvas (the page's screenshot clipped to it: the docked panels beside it left
+    out), whose columns and rows are the camera's image scaled by ``shape[1] / camera.image_width``."""
     from PIL import Image
 
-    return np.asarray(Image.open(io.BytesIO(page.screenshot())).convert("RGB")).astype(int)
+    return np.asarray(Image.open(io.BytesIO(page.screenshot(clip=page.evaluate(SCENE_CANVAS)))).convert("RGB")).astype(int)
 
 
 CONTROLS = ["Speed [km/h]", "Roughness", "Bump height [cm]", "Span layout", "Custom spans [m]", "Vehicle", "Tyre contact",
@@ -172,7 +181,8 @@ def test_page_loads_renders_the_deck_and_shows_every_control(tab):
         return [pixels] if greys >= 2 else None
 
     (pixels,) = wait_for(deck_is_grey, what="the deck's grey where the camera puts the deck")
-    background = pixels[5:40, 400:600].reshape(-1, 3).mean(axis=0)
+    width = pixels.shape[1]
+    background = pixels[5:40, int(0.3 * width):int(0.6 * width)].reshape(-1, 3).mean(axis=0)
     assert np.abs(pixels.reshape(-1, 3) - background).sum(axis=1).max() > 100   # not a blank canvas
 
 
@@ -974,13 +984,21 @@ _PANEL_LOOK = """() => { const p = document.querySelector("[data-testid='floatin
           text: parseFloat(getComputedStyle(text).fontSize)}; }"""
 
 
-def test_projector_mode_enlarges_the_panel_fonts_and_plot_lines_and_restores_them(tab):
+def test_projector_mode_enlarges_the_panel_fonts_and_plot_lines_and_restores_them(browser, app):
     """Projector mode (checked in the page) renders the panel wider (600 px) with larger label and text
     fonts (computed in the browser) and every plot's lines 2.5× as thick (the series the page is sent);
-    unchecking it restores exactly what was rendered before."""
+    unchecking it restores exactly what was rendered before. In a tab of a lecture-hall laptop's size,
+    1400 × 900 (the Plots panel, 400 px, and the 600 px panel leave the scene 400 px)."""
+    context, page, session = open_tab(browser, app, {"width": 1400, "height": 900})
+    try:
+        _projector_mode(page, session)
+    finally:
+        context.close()
+
+
+def _projector_mode(page, session) -> None:
     from explorer.panels import PANEL_WIDTH_PX, PROJECTOR_LINE_SCALE, PROJECTOR_WIDTH_PX
 
-    page, session = tab
     p = session.panels
     before = page.evaluate(_PANEL_LOOK)
     assert before["width"] == PANEL_WIDTH_PX

@@ -167,17 +167,25 @@ def test_road_strip_faces_point_up():
     assert np.all(mesh.face_normals[:, 2] > 0.99)
 
 
+# canvases (width, height) and the fraction of their width the bridge may take: between the docked
+# panels of a 1400 × 900 and an 1100 × 680 window, the same in projector mode, and a canvas whose
+# right 28 % a floating panel covers
+CANVASES = [(610.0, 900.0, 1.0), (310.0, 680.0, 1.0), (400.0, 900.0, 1.0), (1600.0, 1000.0, 0.72)]
+
+
+@pytest.mark.parametrize("canvas", CANVASES)
 @pytest.mark.parametrize("length", [5.0, 10.0, 15.0, 30.0, 45.0, 90.0, 180.0, 300.0])
-def test_home_view_shows_a_bridge_of_any_length_whole_left_of_the_panel(length):
-    """Pinhole projection with the viewer's 75° vertical field of view on a 1100 × 680 canvas: both
-    ends of the deck inside, its middle in the left 60 % (the panel covers the right), the deck at least
-    an eighth of the canvas wide (5–300 m: the explorer's layouts)."""
-    position, look_at = (np.asarray(v, dtype=float) for v in geo.home_view(length))
+def test_home_view_shows_a_bridge_of_any_length_whole_in_the_canvas_the_panels_leave(length, canvas):
+    """Pinhole projection with the viewer's 75° vertical field of view: both ends of the deck inside the
+    part of the canvas the bridge may take (all of it beside the docked panels) and inside its height, the deck with its margins of road
+    filling most of that part's width (5–300 m: the explorer's layouts)."""
+    width, height, visible = canvas
+    position, look_at = (np.asarray(v, dtype=float) for v in geo.home_view(length, width / height, visible))
     forward = (look_at - position) / np.linalg.norm(look_at - position)
     right = np.cross(forward, (0.0, 0.0, 1.0))
     right /= np.linalg.norm(right)
     up = np.cross(right, forward)
-    width, height, f = 1100.0, 680.0, 1.0 / np.tan(np.radians(75.0) / 2)
+    f = 1.0 / np.tan(np.radians(75.0) / 2)
 
     def pixel(x):
         rel = np.array([x, 0.0, 0.0]) - position
@@ -186,5 +194,5 @@ def test_home_view_shows_a_bridge_of_any_length_whole_left_of_the_panel(length):
         return ((f * (rel @ right) / depth / (width / height) + 1) / 2 * width, (1 - f * (rel @ up) / depth) / 2 * height)
 
     (x0, y0), (xm, _), (x1, y1) = pixel(0.0), pixel(length / 2), pixel(length)
-    assert 0 < x0 < xm < x1 < width and 0 < y0 < height and 0 < y1 < height
-    assert xm < 0.6 * width and x1 - x0 > width / 8
+    assert 0 < x0 < xm < x1 < visible * width and 0 < y0 < height and 0 < y1 < height
+    assert x1 - x0 > 0.75 * visible * width * length / (length + 2 * geo.HOME_MARGIN_M)
