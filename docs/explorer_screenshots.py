@@ -9,11 +9,15 @@ It starts the explorer on 127.0.0.1 and writes (PNG, 256 colours if a picture wo
 
 * ``explorer-default.png`` — the default crossing (2-axle truck, continuous-2x15, class B, 80 km/h)
   paused with the truck over the internal support;
-* ``explorer-lift-off.png`` — unilateral tyres over the 10 cm bump (road exaggeration 3×), the first loss
-  of contact chosen in the list and paused in mid-flight, the camera following the truck, the contact
-  plot with its shaded interval in view;
+* ``explorer-lift-off.png`` — the simply supported span, unilateral tyres over the 10 cm bump (road
+  exaggeration 3×), the first loss of contact chosen in the list and paused in mid-flight, the camera
+  following the truck, the contact plot with its shaded interval in view;
 * ``explorer-compare.png`` — compare mode: the simply supported span at 80 km/h kept as the reference
   (ghost beam and dashed series), the continuous bridge at the same speed shown against it.
+
+Each picture is the whole window: the Plots panel at the left (unscrolled), the scene, the control panel
+at the right (scrolled only where the page needed it for a click); the speed curve gains a series with
+every case the script shows.
 
 Not part of the tests (the browser tests check what these pictures show).
 """
@@ -88,18 +92,6 @@ def pause_at(page, session, t: float) -> None:
     wait(lambda: session.view.step == k, "the paused step")
 
 
-def scroll_to(page, title: str) -> None:
-    """Scroll the panel to the plot whose title contains ``title`` (retried: a plot may be rebuilt meanwhile)."""
-    def scrolled() -> bool:
-        try:
-            page.locator(".uplot", has_text=title).first.scroll_into_view_if_needed(timeout=5000)
-            return True
-        except Exception:
-            return False
-
-    wait(scrolled, f"the plot {title!r}")
-
-
 def choose(page, label: str, option: str) -> None:
     page.get_by_label(label).click()
     page.get_by_role("option", name=option, exact=True).click()
@@ -128,13 +120,14 @@ def main(argv: list[str]) -> int:
             pause_at(page, session, float(np.interp(0.62 * session.run.model.length, res.front_position, res.time)))
             save(page, folder / "explorer-default.png")
 
-            # 2. a loss of contact over the 10 cm bump, unilateral tyres
+            # 2. a loss of contact over the 10 cm bump on the simply supported span, unilateral tyres
+            choose(page, "Span layout", "simply supported 15 m")
             choose(page, "Roughness", "bump")
             session.panels.bump.value = 10.0
             session.request(bump_height=0.10)
             choose(page, "Tyre contact", "unilateral")
-            run_shown(session, lambda s: s.road == "bump" and s.bump_height == 0.10 and s.contact == "unilateral",
-                      "the bump run")
+            run_shown(session, lambda s: s.spans == (15.0,) and s.road == "bump" and s.bump_height == 0.10
+                      and s.contact == "unilateral", "the bump run")
             wait(lambda: bool(session._events), "the losses of contact")
             session.panels.road_scale.value = LIFT_OFF_ROAD_SCALE       # the bump drawn 30 cm high: the wheel in view
             set_scale(session, road=LIFT_OFF_ROAD_SCALE)
@@ -154,7 +147,6 @@ def main(argv: list[str]) -> int:
             k = int(np.argmin(np.abs(session.run.result.time - session.playback.t)))
             wait(lambda: session.view.step == k, "the scene in the flight")
             page.get_by_label("Follow truck").check()
-            scroll_to(page, "Contact force per axle")
             save(page, folder / "explorer-lift-off.png")
             page.get_by_label("Follow truck").uncheck()
             page.get_by_role("button", name="Home view").click()
@@ -162,7 +154,6 @@ def main(argv: list[str]) -> int:
             # 3. compare: simply supported (the reference) vs continuous at 80 km/h, class B
             choose(page, "Tyre contact", "bilateral")
             choose(page, "Roughness", "B")
-            choose(page, "Span layout", "simply supported 15 m")
             run_shown(session, lambda s: s.spans == (15.0,) and s.road == "B" and s.contact == "bilateral",
                       "the simply supported run")
             page.get_by_label("Compare").check()
@@ -172,7 +163,6 @@ def main(argv: list[str]) -> int:
             wait(lambda: session.panels.reference is not None and len(session.panels.moment_plots["C1"].data) == 5,
                  "the reference series")
             pause_at(page, session, float(np.interp(7.5, run.result.front_position, run.result.time)))
-            scroll_to(page, "C1 (sagging")
             save(page, folder / "explorer-compare.png")
             browser.close()
     finally:
