@@ -52,9 +52,10 @@ def unscrolled_view(page, locator):
     """Where ``locator``'s element is drawn: ``None`` while it is not rendered yet, else its box, whether
     it lies wholly inside the visible part of its scroll container and of the window, and how far that
     container is scrolled."""
-    if locator.count() != 1:
+    found = locator.evaluate_all(f"els => els.map({_GEOMETRY})")    # every match at one instant (a plot
+    if len(found) != 1:                                             # being rebuilt is there twice or not at all)
         return None
-    g = locator.evaluate(_GEOMETRY)
+    g = found[0]
     b, s, w = g["box"], g["scroller"], g["window"]
     if b["bottom"] - b["top"] < 5 or b["right"] - b["left"] < 5:
         return None                                   # not laid out yet
