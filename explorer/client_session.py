@@ -79,6 +79,8 @@ class ClientSession:
             self.request()
         else:
             event_view.lock_controls(self.panels, event_run)
+            for handle in (self.panels.speed_typed, self.panels.speed_set, self.panels.bump_typed, self.panels.bump_set):
+                handle.visible = False          # the scenario file sets the speed and the road
             self._pending = (event_run, None)
         self._thread = threading.Thread(target=streaming.stream, args=(self,), name=f"vbi-stream-{client.client_id}",
                                         daemon=True)

@@ -14,7 +14,7 @@ import viser
 
 from engine.errors import InputError
 from engine.presets import load_bridge
-from engine.validation import within
+from engine.validation import parse_number, within
 
 from . import scene as geo
 from . import session as ss
@@ -115,14 +115,71 @@ def bind(session, handle, apply, status=None) -> None:
                 handle.value = in_force[0]
 
 
+def typed_number(field: str, text: str, low: float, high: float, unit: str) -> float:
+    """A number typed as ``text`` (any form Python reads: ``87.5``, ``0.5e2``) in ``[low, high]`` ``unit``;
+    :class:`InputError` naming ``field`` and the text as typed otherwise."""
+    value = parse_number(field, shorten(str(text), 40))
+    if not low <= value <= high:
+        raise InputError(f"{field}: must be in [{low:g}, {high:g}] {unit}, got {shorten(str(text).strip(), 40)}")
+    return value
+
+
+def shown_number(value: float) -> str:
+    """A number as a typed field shows it: ``80``, ``86.4``."""
+    return f"{float(value):g}"
+
+
+def bind_typed(session, handle, button, parse, apply, status=None) -> None:
+    """A text field whose number is read on the server when ``button`` is clicked (the browser sends every
+    key, so only the click says the number is complete): ``apply(parse(text))`` acts on it, and a text
+    that ``parse`` or ``apply`` refuses is reported in ``status`` and the field set back to the value in
+    force — what runs is what was typed, or nothing. Programmatic values are in force."""
+    in_force = [handle.value]
+    session._status_of[handle._impl.uuid] = status
+
+    @handle.on_update
+    def _(event) -> None:
+        if event.client is None:
+            in_force[0] = handle.value
+
+    @button.on_click
+    def _(event) -> None:
+        with session._request_lock:
+            text = handle.value
+            try:
+                apply(parse(text))
+                in_force[0] = handle.value
+            except InputError as exc:
+                session.reject(str(exc), status)
+                handle.value = in_force[0]
+
+
+def _speed(session, v: float) -> None:
+    """A new speed (km/h) from the slider or the typed field: re-simulate, and show it in both."""
+    session.request(speed_kmh=v)
+    session.panels.speed.value = float(v)
+    session.panels.speed_typed.value = shown_number(v)
+
+
+def _bump(session, cm: float) -> None:
+    """A new bump height (cm) from the slider or the typed field: re-simulate, and show it in both."""
+    session.request(bump_height=cm / 100.0)
+    session.panels.bump.value = float(cm)
+    session.panels.bump_typed.value = shown_number(cm)
+
+
 def wire(session) -> None:
     """Connect every control of ``session``'s panel to its action."""
     p = session.panels
     bind(session, p.preset, lambda v: choose_preset(session, v))
     bind(session, p.projector, lambda v: p.set_projector(bool(v)))
-    bind(session, p.speed, lambda v: session.request(speed_kmh=v))
+    bind(session, p.speed, lambda v: _speed(session, v))
+    bind_typed(session, p.speed_typed, p.speed_set, lambda text: typed_number("speed", text, *ss.SPEED_KMH, "km/h"),
+               lambda v: _speed(session, v))
     bind(session, p.road, lambda v: session.request(road=v))
-    bind(session, p.bump, lambda v: session.request(bump_height=v / 100.0))
+    bind(session, p.bump, lambda v: _bump(session, v))
+    bind_typed(session, p.bump_typed, p.bump_set, lambda text: typed_number(
+        "bump height", text, ss.BUMP_HEIGHT_M[0] * 100, ss.BUMP_HEIGHT_M[1] * 100, "cm"), lambda v: _bump(session, v))
     bind(session, p.layout, lambda v: _layout(session, v, p.spans.value))
     bind(session, p.spans, lambda v: _layout(session, p.layout.value, v) if p.layout.value == "custom" else None)
     bind(session, p.vehicle, lambda v: session.request(vehicle=v))
@@ -248,8 +305,10 @@ def show_settings(panels: Panels, settings: ss.Settings) -> None:
     """Show ``settings`` in the scenario controls (programmatic values: they trigger no re-simulation)."""
     p = panels
     p.speed.value = float(settings.speed_kmh)
+    p.speed_typed.value = shown_number(settings.speed_kmh)
     p.road.value = settings.road
     p.bump.value = settings.bump_height * 100.0
+    p.bump_typed.value = shown_number(settings.bump_height * 100.0)
     p.vehicle.value = settings.vehicle
     p.contact.value = settings.contact
     p.seed.value = settings.seed

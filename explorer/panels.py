@@ -242,6 +242,16 @@ def _widen(series, factor: float) -> tuple:
     return tuple(up.Series(**{**s, "width": round(s["width"] * factor, 6)}) if "width" in s else s for s in series)
 
 
+TYPED_HINT = ("a number, e.g. 87.5 or 0.5e2, read on the server when you click Set; "
+              "out of range or not a number: refused with a message, the value in force stays")
+
+
+def hide_number_boxes(*sliders) -> str:
+    """A style sheet that hides the typed number box beside each of ``sliders`` (viser slider handles)."""
+    rules = ", ".join(f"[id='{s._impl.uuid}'] + .mantine-NumberInput-root" for s in sliders)
+    return f"<style>{rules} {{ display: none; }}</style>"
+
+
 class Panels:
     """Every GUI handle of one session (``gui`` is ``client.gui``)."""
 
@@ -261,10 +271,16 @@ class Panels:
             self.speed = gui.add_slider("Speed [km/h]", min=ss.SPEED_KMH[0], max=ss.SPEED_KMH[1], step=1.0,
                                         initial_value=defaults.speed_kmh)
             self.speed.precision = 2      # km/h: a critical speed of the paper's grid (87.48) is shown as it is
+            self.speed_typed = gui.add_text("Speed, typed (km/h)", f"{defaults.speed_kmh:g}", hint=TYPED_HINT)
+            self.speed_set = gui.add_button("Set speed", hint="run at the speed typed above")
             self.road = gui.add_dropdown("Roughness", ss.ROADS, initial_value=defaults.road,
                                          hint="ISO 8608 class (random profile), smooth, or a (1-cos) bump at x = 3 m")
             self.bump = gui.add_slider("Bump height [cm]", min=ss.BUMP_HEIGHT_M[0] * 100,
                                        max=ss.BUMP_HEIGHT_M[1] * 100, step=0.5, initial_value=defaults.bump_height * 100)
+            self.bump_typed = gui.add_text("Bump height, typed (cm)", f"{defaults.bump_height * 100:g}", hint=TYPED_HINT)
+            self.bump_set = gui.add_button("Set bump height", hint="run with the bump height typed above")
+            # the two sliders' own number boxes are hidden: the browser strips what it cannot parse ("1e9" -> 19)
+            self.typed_style = gui.add_html(hide_number_boxes(self.speed, self.bump))
             self.layout = gui.add_dropdown("Span layout", tuple(ss.LAYOUTS), initial_value="2×15 m")
             self.spans = gui.add_text("Custom spans [m]", "15, 20",
                                       hint="1-5 spans of 5-60 m (whole metres), e.g. '15, 20'; choose 'custom'")
