@@ -154,17 +154,21 @@ def bind_typed(session, handle, button, parse, apply, status=None) -> None:
                 handle.value = in_force[0]
 
 
-def _speed(session, v: float) -> None:
-    """A new speed (km/h) from the slider or the typed field: re-simulate, and show it in both."""
+def _speed(session, v: float, typed: bool = False) -> None:
+    """A new speed (km/h) from the slider or (``typed``) the typed field: re-simulate, and show it in the
+    other one. The slider is never written back from its own callback: a newer value may have arrived."""
     session.request(speed_kmh=v)
-    session.panels.speed.value = float(v)
+    if typed:
+        session.panels.speed.value = float(v)
     session.panels.speed_typed.value = shown_number(v)
 
 
-def _bump(session, cm: float) -> None:
-    """A new bump height (cm) from the slider or the typed field: re-simulate, and show it in both."""
+def _bump(session, cm: float, typed: bool = False) -> None:
+    """A new bump height (cm) from the slider or (``typed``) the typed field: re-simulate, and show it in
+    the other one (the slider never from its own callback)."""
     session.request(bump_height=cm / 100.0)
-    session.panels.bump.value = float(cm)
+    if typed:
+        session.panels.bump.value = float(cm)
     session.panels.bump_typed.value = shown_number(cm)
 
 
@@ -175,11 +179,12 @@ def wire(session) -> None:
     bind(session, p.projector, lambda v: p.set_projector(bool(v)))
     bind(session, p.speed, lambda v: _speed(session, v))
     bind_typed(session, p.speed_typed, p.speed_set, lambda text: typed_number("speed", text, *ss.SPEED_KMH, "km/h"),
-               lambda v: _speed(session, v))
+               lambda v: _speed(session, v, typed=True))
     bind(session, p.road, lambda v: session.request(road=v))
     bind(session, p.bump, lambda v: _bump(session, v))
     bind_typed(session, p.bump_typed, p.bump_set, lambda text: typed_number(
-        "bump height", text, ss.BUMP_HEIGHT_M[0] * 100, ss.BUMP_HEIGHT_M[1] * 100, "cm"), lambda v: _bump(session, v))
+        "bump height", text, ss.BUMP_HEIGHT_M[0] * 100, ss.BUMP_HEIGHT_M[1] * 100, "cm"),
+               lambda v: _bump(session, v, typed=True))
     bind(session, p.layout, lambda v: _layout(session, v, p.spans.value))
     bind(session, p.spans, lambda v: _layout(session, p.layout.value, v) if p.layout.value == "custom" else None)
     bind(session, p.vehicle, lambda v: session.request(vehicle=v))
