@@ -1,6 +1,6 @@
 """A session's run past its interactive budget, computed in a child process that Cancel kills.
 
-:class:`BackgroundRun` starts ``python -m explorer.background`` — a fresh interpreter (about 1 s to
+:class:`BackgroundRun` starts ``python -m explorer.background_child`` — a fresh interpreter (about 1 s to
 import the engine and load the compiled kernel) that runs :func:`explorer.session.simulate` — so the
 explorer's process does not compute it: its sessions' callbacks, streams and runs go on beside it,
 and :meth:`BackgroundRun.cancel` really stops it (the child is killed; its memory is given back at
@@ -49,7 +49,7 @@ class BackgroundRun:
         root = str(Path(__file__).resolve().parent.parent)      # this checkout's engine and explorer
         env = {**os.environ, "PYTHONPATH": os.pathsep.join([root, *filter(None, [os.environ.get("PYTHONPATH")])])}
         self.started = time.monotonic()
-        self.process = subprocess.Popen([sys.executable, "-m", "explorer.background", self.path], env=env,
+        self.process = subprocess.Popen([sys.executable, "-m", "explorer.background_child", self.path], env=env,
                                         stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         self.process.stdin.write(pickle.dumps(settings))
         self.process.stdin.flush()
@@ -136,30 +136,3 @@ class BackgroundRun:
                 self.process.stdin.close()
             except OSError:
                 pass
-
-
-def _child(path: str) -> int:
-    """The child: read the settings and the go line from standard input, simulate and write the run to
-    ``path`` (exit status 0); a failure writes its one-line message there instead (exit status 1)."""
-    stdin = sys.stdin.buffer
-    settings = pickle.load(stdin)
-    if stdin.readline() != GO:          # the parent went away (or cancelled) before the start
-        return 2
-    message = None
-    try:
-        from explorer.session import simulate
-
-        run = simulate(settings)
-    except (InputError, FloatingPointError) as exc:
-        message = str(exc)
-    except MemoryError:
-        message = "run: the background computation ran out of memory"
-    except Exception as exc:  # one line for the panel, never a traceback in the server's log
-        message = f"run: the background computation failed ({type(exc).__name__}: {exc})"[:300]
-    with open(path, "wb") as f:
-        pickle.dump(run if message is None else message, f, protocol=pickle.HIGHEST_PROTOCOL)
-    return 0 if message is None else 1
-
-
-if __name__ == "__main__":
-    sys.exit(_child(sys.argv[1]))

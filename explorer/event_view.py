@@ -135,14 +135,6 @@ def install(session, run) -> None:
     session.panels.readout.content = readout_markdown(run)
     session._events = session.panels.show_events(run)
     session.view.set_events(list(session._events.values()))
-    home_camera(session.client.camera, run)
-
-
-def home_camera(camera, run) -> None:
-    """Put ``camera`` at the event's :func:`home_view` (:func:`explorer.streaming.home_camera`)."""
-    from .streaming import home_camera as home
-
-    home(camera, run)
 
 
 def locked_controls(panels) -> tuple:

@@ -86,9 +86,10 @@ def follow_camera(camera, pose: geo.TruckPose) -> None:
 def install(session, run: ScenarioRun, settings: ss.Settings) -> None:
     """Swap the finished ``run`` (made with ``settings``) into ``session``'s scene and panel: the
     truck stays where it was on the road, and every new layout is framed whole. An event
-    (:class:`engine.traffic.EventRun`) is installed by :func:`explorer.event_view.install`."""
+    (:class:`engine.traffic.EventRun`) is installed by :func:`explorer.event_view.install`, and framed here."""
     if event_view.is_event(run):
         event_view.install(session, run)
+        home_camera(session.client.camera, run)
         return
     old = session.run
     front = None
