@@ -45,6 +45,7 @@ class ClientSession:
         self.settings = settings or ss.Settings()
         self.lock = threading.RLock()
         self._request_lock = threading.RLock()   # one settings change at a time (:meth:`request`, controls.bind)
+        self._readout_lock = threading.Lock()    # the sliders' value lines (controls.bind_readout)
         self.panels = Panels(client.gui, self.settings)
         self.view = SceneView(client.scene) if event_run is None else event_view.EventSceneView(client.scene)
         self.playback = ss.Playback()

@@ -9,6 +9,7 @@ force again. They never draw the scene: the streaming thread (:mod:`explorer.str
 from __future__ import annotations
 
 import math
+from decimal import Decimal, InvalidOperation
 
 import viser
 
@@ -18,7 +19,7 @@ from engine.validation import parse_number, within
 
 from . import scene as geo
 from . import session as ss
-from .panels import DECK_EXAGGERATION, ROAD_EXAGGERATION, X_AXES, Panels
+from .panels import DECK_EXAGGERATION, ROAD_EXAGGERATION, X_AXES, Panels, rate_value, scale_values
 from .streaming import home_camera
 
 SLOW_MOTION_RATE = 0.1   # × : a loss of contact chosen in the list plays at this rate …
@@ -115,13 +116,32 @@ def bind(session, handle, apply, status=None) -> None:
                 handle.value = in_force[0]
 
 
-def typed_number(field: str, text: str, low: float, high: float, unit: str) -> float:
-    """A number typed as ``text`` (any form Python reads: ``87.5``, ``0.5e2``) in ``[low, high]`` ``unit``;
-    :class:`InputError` naming ``field`` and the text as typed otherwise."""
+def typed_number(field: str, text: str, low: float | None = None, high: float | None = None, unit: str = "",
+                 whole: bool = False) -> float | int:
+    """A number typed as ``text`` (any form Python reads: ``87.5``, ``0.5e2``), in ``[low, high]`` ``unit``
+    when they are given; with ``whole`` an exact whole number (``0.5e2`` is 50, ``1.5`` is refused), returned
+    as an int. :class:`InputError` naming ``field`` and the text as typed otherwise."""
+    typed = shorten(str(text).strip(), 40)
     value = parse_number(field, shorten(str(text), 40))
-    if not low <= value <= high:
-        raise InputError(f"{field}: must be in [{low:g}, {high:g}] {unit}, got {shorten(str(text).strip(), 40)}")
+    if whole:
+        try:
+            exact = Decimal(str(text).strip())      # exact: 50.0000000000000001 is not 50, as float() would say
+        except InvalidOperation:
+            exact = Decimal(value)
+        if exact != exact.to_integral_value():
+            raise InputError(f"{field}: must be a whole number, got {typed}")
+        value = int(exact)
+    if low is not None and not low <= value <= high:
+        raise InputError(f"{field}: must be in [{low:g}, {high:g}]{' ' + unit if unit else ''}, got {typed}")
     return value
+
+
+def typed_sweep(v_from: str, v_to: str, v_step: str, n_profiles: str) -> tuple:
+    """The Speed sweep fields' texts as numbers (``typed_number``: Python's number syntax, the profile count
+    a whole number); their ranges are :func:`explorer.sweep_worker.sweep_request`'s, the same rules and
+    messages as ``vbi sweep``."""
+    return (typed_number("sweep from", v_from), typed_number("sweep to", v_to), typed_number("sweep step", v_step),
+            typed_number("profiles", n_profiles, whole=True))
 
 
 def shown_number(value: float) -> str:
@@ -130,28 +150,60 @@ def shown_number(value: float) -> str:
 
 
 def bind_typed(session, handle, button, parse, apply, status=None) -> None:
-    """A text field whose number is read on the server when ``button`` is clicked (the browser sends every
-    key, so only the click says the number is complete): ``apply(parse(text))`` acts on it, and a text
-    that ``parse`` or ``apply`` refuses is reported in ``status`` and the field set back to the value in
-    force — what runs is what was typed, or nothing. Programmatic values are in force."""
-    in_force = [handle.value]
-    session._status_of[handle._impl.uuid] = status
+    """A text field (or a tuple of them) whose number is read on the server when ``button`` is clicked (the
+    browser sends every key, so only the click says the number is complete): ``apply(parse(*texts))`` acts on
+    it, and a text that ``parse`` or ``apply`` refuses is reported in ``status`` and every field set back to
+    the value in force — what runs is what was typed, or nothing. Programmatic values are in force."""
+    fields = handle if isinstance(handle, tuple) else (handle,)
+    in_force = {field._impl.uuid: field.value for field in fields}
 
-    @handle.on_update
-    def _(event) -> None:
-        if event.client is None:
-            in_force[0] = handle.value
+    def follow(field) -> None:
+        session._status_of[field._impl.uuid] = status
+
+        @field.on_update
+        def _(event) -> None:
+            if event.client is None:
+                in_force[field._impl.uuid] = field.value
+
+    for field in fields:
+        follow(field)
 
     @button.on_click
     def _(event) -> None:
         with session._request_lock:
-            text = handle.value
+            texts = [field.value for field in fields]
             try:
-                apply(parse(text))
-                in_force[0] = handle.value
+                apply(parse(*texts))
+                in_force.update({field._impl.uuid: field.value for field in fields})
             except InputError as exc:
                 session.reject(str(exc), status)
-                handle.value = in_force[0]
+                for field in fields:
+                    field.value = in_force[field._impl.uuid]
+            for field in fields:
+                resend(field)
+
+
+def resend(handle) -> None:
+    """Send ``handle``'s value to the browser even when the server holds it already: viser's client sends
+    one GUI update per 50 ms, so a key typed just before the click may never have arrived, and the field
+    must show what the server read (an assignment of an equal value is not sent)."""
+    from viser import _messages
+
+    handle._impl.gui_api._websock_interface.queue_message(
+        _messages.GuiUpdateMessage(handle._impl.uuid, {"value": handle.value}))
+
+
+def bind_readout(session, handle, line, text) -> None:
+    """Show ``text(value)`` of ``handle`` (a slider whose number box is hidden) in the markdown ``line``,
+    whoever sets it; read and written under a lock, so the last update's value is the one shown."""
+    lock = session._readout_lock
+
+    @handle.on_update
+    def _(event) -> None:
+        with lock:
+            shown = text(handle.value)
+            if line.content != shown:
+                line.content = shown
 
 
 def _speed(session, v: float, typed: bool = False) -> None:
@@ -172,6 +224,12 @@ def _bump(session, cm: float, typed: bool = False) -> None:
     session.panels.bump_typed.value = shown_number(cm)
 
 
+def _seed(session, seed: int) -> None:
+    """A new profile seed typed: re-simulate its first profile, and show the seed as a whole number."""
+    session.request(seed=seed, profile=0)
+    session.panels.seed.value = str(seed)
+
+
 def wire(session) -> None:
     """Connect every control of ``session``'s panel to its action."""
     p = session.panels
@@ -189,11 +247,15 @@ def wire(session) -> None:
     bind(session, p.spans, lambda v: _layout(session, p.layout.value, v) if p.layout.value == "custom" else None)
     bind(session, p.vehicle, lambda v: session.request(vehicle=v))
     bind(session, p.contact, lambda v: session.request(contact=v))
-    bind(session, p.seed, lambda v: session.request(seed=v, profile=0))
+    bind_typed(session, p.seed, p.seed_set, lambda text: typed_number("profile seed", text, *ss.SEED, whole=True),
+               lambda seed: _seed(session, seed))
     bind(session, p.deck_scale, lambda v: _set_scale(session, deck=v), p.view_status)
     bind(session, p.road_scale, lambda v: _set_scale(session, road=v), p.view_status)
     bind(session, p.rate, session.playback.set_rate, p.playback_status)
     bind(session, p.time, lambda t: _scrub(session, t), p.playback_status)
+    for handle in (p.deck_scale, p.road_scale):
+        bind_readout(session, handle, p.scale_line, lambda _: scale_values(p.deck_scale.value, p.road_scale.value))
+    bind_readout(session, p.rate, p.rate_line, rate_value)
     bind(session, p.compare, lambda on: set_compare(session, on), p.compare_status)
     bind(session, p.x_axis, lambda v: _replot(session, x_axis=v), p.plots_status)
     bind(session, p.tall_plots, lambda v: _replot(session, tall=v), p.plots_status)
@@ -202,7 +264,7 @@ def wire(session) -> None:
     def _(event) -> None:
         seed = (session.settings.seed + 1) % (ss.SEED[1] + 1)
         session.request(seed=seed, profile=0)
-        p.seed.value = seed
+        p.seed.value = str(seed)
 
     @p.show_approach.on_update
     def _(event) -> None:               # the plots' window and the playback loop's start
@@ -245,12 +307,14 @@ def _wire_sweep_and_recording(session) -> None:
     """The Speed sweep folder's Run and Load buttons and the Recording folder's Save button."""
     p = session.panels
 
-    @p.sweep_run.on_click
-    def _(event) -> None:
-        try:
-            session.start_sweep(p.sweep_from.value, p.sweep_to.value, p.sweep_step.value, p.sweep_profiles.value)
-        except InputError as exc:
-            session.reject(str(exc), p.sweep_status)
+    fields = (p.sweep_from, p.sweep_to, p.sweep_step, p.sweep_profiles)
+
+    def start(values) -> None:            # then the fields show the numbers the sweep runs with
+        session.start_sweep(*values)
+        for field, value in zip(fields, values):
+            field.value = shown_number(value) if isinstance(value, float) else str(value)
+
+    bind_typed(session, fields, p.sweep_run, typed_sweep, start, p.sweep_status)
 
     @p.sweep_load.on_click
     def _(event) -> None:
@@ -316,7 +380,7 @@ def show_settings(panels: Panels, settings: ss.Settings) -> None:
     p.bump_typed.value = shown_number(settings.bump_height * 100.0)
     p.vehicle.value = settings.vehicle
     p.contact.value = settings.contact
-    p.seed.value = settings.seed
+    p.seed.value = str(settings.seed)
     layout = next((name for name, preset in ss.LAYOUTS.items()
                    if preset is not None and load_bridge(preset).spans == settings.spans), "custom")
     if layout == "custom":

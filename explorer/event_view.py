@@ -141,7 +141,7 @@ def locked_controls(panels) -> tuple:
     """The single-crossing controls that would contradict an event: the scenario's, compare mode, the
     speed sweep and the plots' front-axle x axis and approach window (one front axle per vehicle)."""
     return (panels.preset, panels.speed, panels.road, panels.bump, panels.layout, panels.spans, panels.vehicle,
-            panels.contact, panels.seed, panels.new_profile, panels.compare, panels.x_axis, panels.show_approach,
+            panels.contact, panels.seed, panels.seed_set, panels.new_profile, panels.compare, panels.x_axis, panels.show_approach,
             panels.sweep_run, panels.sweep_from, panels.sweep_to, panels.sweep_step, panels.sweep_profiles,
             panels.sweep_load)
 

@@ -244,12 +244,26 @@ def _widen(series, factor: float) -> tuple:
 
 TYPED_HINT = ("a number, e.g. 87.5 or 0.5e2, read on the server when you click Set; "
               "out of range or not a number: refused with a message, the value in force stays")
+SEED_HINT = (f"a whole number {ss.SEED[0]}-{ss.SEED[1]} (e.g. 42 or 0.5e2 = 50), read on the server when you click "
+             "Set seed; anything else is refused with a message, the seed in force stays")
+SWEEP_HINT = ("read on the server when you click Run sweep (a number, e.g. 60 or 0.6e2); out of range or not a "
+              "number: refused with a message, the sweep fields show the sweep in force again")
 
 
 def hide_number_boxes(*sliders) -> str:
     """A style sheet that hides the typed number box beside each of ``sliders`` (viser slider handles)."""
     rules = ", ".join(f"[id='{s._impl.uuid}'] + .mantine-NumberInput-root" for s in sliders)
     return f"<style>{rules} {{ display: none; }}</style>"
+
+
+def scale_values(deck: float, road: float) -> str:
+    """The View folder's line with the exaggerations in force (the sliders' number boxes are hidden)."""
+    return f"Deflection ×{float(deck):g} · road ×{float(road):g}"
+
+
+def rate_value(rate: float) -> str:
+    """The Playback folder's line with the playback rate in force (the slider's number box is hidden)."""
+    return f"Playback rate {float(rate):g}×"
 
 
 class Panels:
@@ -279,15 +293,17 @@ class Panels:
                                        max=ss.BUMP_HEIGHT_M[1] * 100, step=0.5, initial_value=defaults.bump_height * 100)
             self.bump_typed = gui.add_text("Bump height, typed (cm)", f"{defaults.bump_height * 100:g}", hint=TYPED_HINT)
             self.bump_set = gui.add_button("Set bump height", hint="run with the bump height typed above")
-            # the two sliders' own number boxes are hidden: the browser strips what it cannot parse ("1e9" -> 19)
-            self.typed_style = gui.add_html(hide_number_boxes(self.speed, self.bump))
+            # every slider's own number box is hidden (set below, once they all exist): the browser strips
+            # what it cannot parse ("1e9" -> 19)
+            self.typed_style = gui.add_html("")
             self.layout = gui.add_dropdown("Span layout", tuple(ss.LAYOUTS), initial_value="2×15 m")
             self.spans = gui.add_text("Custom spans [m]", "15, 20",
                                       hint="1-5 spans of 5-60 m (whole metres), e.g. '15, 20'; choose 'custom'")
             self.vehicle = gui.add_dropdown("Vehicle", tuple(preset_names("vehicles")), initial_value=defaults.vehicle)
             self.contact = gui.add_dropdown("Tyre contact", ss.CONTACT_MODELS, initial_value=defaults.contact,
                                             hint="bilateral: the paper's linear tyre; unilateral: a wheel lifts off")
-            self.seed = gui.add_number("Profile seed", defaults.seed, min=ss.SEED[0], max=ss.SEED[1], step=1)
+            self.seed = gui.add_text("Profile seed", str(defaults.seed), hint=SEED_HINT)
+            self.seed_set = gui.add_button("Set seed", hint="run with the profile seed typed above")
             self.new_profile = gui.add_button("New profile", hint="next seed")
             self.status = gui.add_markdown("")
             # a run past the interactive budget, computed in the background (explorer.background)
@@ -306,6 +322,7 @@ class Panels:
             self.road_scale = gui.add_slider("Road exaggeration ×", min=ROAD_EXAGGERATION[0],
                                              max=ROAD_EXAGGERATION[1], step=1, initial_value=10,
                                              hint="road heights and suspension strokes; tyres are at true scale")
+            self.scale_line = gui.add_markdown(scale_values(self.deck_scale.value, self.road_scale.value))
             self.road_warning = gui.add_markdown("")    # the road exaggeration digs the road into the deck
             self.follow = gui.add_checkbox("Follow truck", False)
             self.home = gui.add_button("Home view", icon=viser.Icon.HOME, hint="frame the whole bridge")
@@ -316,6 +333,7 @@ class Panels:
             self.restart = gui.add_button("Restart", icon=viser.Icon.REFRESH)
             self.time = gui.add_slider("Time [s]", min=0.0, max=1.0, step=0.01, initial_value=0.0)
             self.rate = gui.add_slider("Playback rate ×", min=ss.RATE[0], max=ss.RATE[1], step=0.1, initial_value=1.0)
+            self.rate_line = gui.add_markdown(rate_value(self.rate.value))
             self.clock = gui.add_markdown("")
             self.playback_status = gui.add_markdown("")
         with gui.add_folder("Results"):
@@ -344,10 +362,11 @@ class Panels:
                                                     "opens it large)")
             self.plots_status = gui.add_markdown("", order=AFTER_PLOTS + 3)   # a rejected x axis or plot height
         with gui.add_folder("Speed sweep", expand_by_default=False):
-            self.sweep_from = gui.add_number("From [km/h]", 40.0, min=ss.SPEED_KMH[0], max=ss.SPEED_KMH[1], step=5.0)
-            self.sweep_to = gui.add_number("To [km/h]", 140.0, min=ss.SPEED_KMH[0], max=ss.SPEED_KMH[1], step=5.0)
-            self.sweep_step = gui.add_number("Step [km/h]", 5.0, min=1.0, max=50.0, step=1.0)
-            self.sweep_profiles = gui.add_number("Profiles", 5, min=1, max=20, step=1)
+            # text fields read when Run sweep is clicked (explorer.controls.typed_sweep), not number boxes
+            self.sweep_from = gui.add_text("From [km/h]", "40", hint=SWEEP_HINT)
+            self.sweep_to = gui.add_text("To [km/h]", "140", hint=SWEEP_HINT)
+            self.sweep_step = gui.add_text("Step [km/h]", "5", hint=SWEEP_HINT)
+            self.sweep_profiles = gui.add_text("Profiles", "5", hint=SWEEP_HINT)
             self.sweep_run = gui.add_button("Run sweep", icon=viser.Icon.CHART_LINE)
             self.sweep_progress = gui.add_progress_bar(0.0)
             self.sweep_status = gui.add_markdown("")
@@ -355,6 +374,8 @@ class Panels:
             self.sweep_text = gui.add_markdown("")
             self.sweep_load = gui.add_button("Load critical-speed run", disabled=True)
         self.recording = gui.add_folder("Recording", expand_by_default=False)
+        self.typed_style.content = hide_number_boxes(self.speed, self.bump, self.deck_scale, self.road_scale,
+                                                     self.time, self.rate)
 
     # -- plots -------------------------------------------------------------------
     def build_plots(self, run: ScenarioRun) -> None:

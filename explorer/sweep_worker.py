@@ -15,12 +15,13 @@ import numpy as np
 from engine.errors import InputError
 from engine.scenario import run_scenario
 from engine.study import SweepResult, combine, sweep
-from engine.validation import integer, number, profile_count, shown, speed_range, within
+from engine.validation import integer, number, profile_count, shown, speed_kmh, speed_range, within
 
 from . import session as ss
 
 MAX_SWEEP_SPEEDS = 60
 MAX_SWEEP_PROFILES = 20
+SWEEP_STEP_KMH = (1.0, 50.0)     # km/h, the panel's sweep step
 
 
 class _Superseded(Exception):
@@ -29,14 +30,18 @@ class _Superseded(Exception):
 
 def sweep_request(v_from, v_to, v_step, n_profiles) -> tuple[np.ndarray, int]:
     """The speeds (km/h) from ``v_from`` to ``v_to`` by ``v_step`` and the profile count of a sweep the panel
-    asks for: first the rules of ``vbi sweep --speeds FROM:TO:STEP --profiles N`` (the same messages,
-    :mod:`engine.validation`), then the panel's own limits — the slider's speeds, at most
-    :data:`MAX_SWEEP_SPEEDS` speeds and :data:`MAX_SWEEP_PROFILES` profiles. :class:`InputError` otherwise."""
-    text = ":".join(shown(number(name, value)) for name, value in
-                    (("sweep from", v_from), ("sweep to", v_to), ("sweep step", v_step)))
-    speeds = speed_range(text)
+    asks for: the rules of ``vbi sweep --speeds FROM:TO:STEP --profiles N`` (the same messages,
+    :mod:`engine.validation`) and the panel's own limits — the slider's speeds, a step of
+    :data:`SWEEP_STEP_KMH`, at most :data:`MAX_SWEEP_SPEEDS` speeds and :data:`MAX_SWEEP_PROFILES` profiles
+    (each field's range before the range's rules, so a field out of range is named). :class:`InputError`
+    otherwise."""
+    values = [number(name, value) for name, value in
+              (("sweep from", v_from), ("sweep to", v_to), ("sweep step", v_step))]
+    speed_kmh("speeds", values[0])              # the command line's first rule and message (speeds -3)
     for name, value in (("sweep from", v_from), ("sweep to", v_to)):
         within(name, value, *ss.SPEED_KMH, "km/h")
+    within("sweep step", v_step, *SWEEP_STEP_KMH, "km/h")
+    speeds = speed_range(":".join(shown(v) for v in values))
     if len(speeds) > MAX_SWEEP_SPEEDS:
         raise InputError(f"sweep step: at most {MAX_SWEEP_SPEEDS} speeds, got {len(speeds)}")
     return speeds, integer("profiles", profile_count(n_profiles), 1, MAX_SWEEP_PROFILES)
