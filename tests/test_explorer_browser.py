@@ -116,6 +116,23 @@ def slider(page, index: int):
     return page.get_by_role("slider").nth(index)
 
 
+def typed_field(page, label: str):
+    """The text input under ``label`` (viser's text inputs have no ``for=``: the first input after it)."""
+    return page.locator(f"xpath=//label[normalize-space()='{label}']/following::input[1]")
+
+
+def fill_sweep(page, session, values=(("From [km/h]", "60"), ("To [km/h]", "100"), ("Step [km/h]", "20"),
+                                      ("Profiles", "3"))) -> None:
+    """Type ``values`` into the Speed sweep's text fields, each once the server holds the one before (viser's
+    client sends one GUI update per 50 ms: of two fields changed within that, only the later one arrives)."""
+    p = session.panels
+    handles = {"From [km/h]": p.sweep_from, "To [km/h]": p.sweep_to, "Step [km/h]": p.sweep_step,
+               "Profiles": p.sweep_profiles}
+    for label, value in values:
+        typed_field(page, label).fill(value)
+        wait_for(lambda h=handles[label], v=value: h.value == v, what=f"the server to hold {label} = {value}")
+
+
 def expand_sweep(page) -> None:
     """Open the (collapsed) speed-sweep folder."""
     if not page.get_by_role("button", name="Run sweep").is_visible():
@@ -154,7 +171,7 @@ def screenshot_pixels(page) -> np.ndarray:
 
 
 CONTROLS = ["Speed [km/h]", "Roughness", "Bump height [cm]", "Span layout", "Custom spans [m]", "Vehicle", "Tyre contact",
-            "Profile seed", "New profile", "Deflection exaggeration ×", "Road exaggeration ×", "Follow truck",
+            "Profile seed", "Set seed", "New profile", "Deflection exaggeration ×", "Road exaggeration ×", "Follow truck",
             "Home view", "Pause", "Restart", "Time [s]", "Playback rate ×", "Run sweep", "Load critical-speed run"]
 
 
@@ -322,7 +339,7 @@ def test_values_of_the_wrong_type_are_rejected_in_the_panel_without_a_server_err
                                     (p.speed, [1, 2], "Speed [km/h]: expected a number, got [1, 2]"),
                                     (p.speed, "100", "Speed [km/h]: expected a number, got '100'"),
                                     (p.deck_scale, float("nan"), "Deflection exaggeration ×: expected a whole number"),
-                                    (p.seed, 1.5, "Profile seed: expected a whole number, got 1.5")):
+                                    (p.seed, 1.5, "Profile seed: expected text, got 1.5")):
         before = len(session.rejected)
         send(handle, value)
         wait_for(lambda: len(session.rejected) > before, what=f"the rejection of {value!r}")
@@ -444,13 +461,7 @@ def test_speed_sweep_and_load_the_critical_run(tab):
     choose(page, "Roughness", "B")
     wait_run(session, lambda s: s.road == "B", "the class B run")
     expand_sweep(page)
-    for label, value in (("From [km/h]", "60"), ("To [km/h]", "100"), ("Step [km/h]", "20"), ("Profiles", "3")):
-        field = page.get_by_label(label)
-        field.fill(value)
-        field.press("Enter")
-    p = session.panels   # every field on the server before the click (they arrive one by one)
-    wait_for(lambda: (p.sweep_from.value, p.sweep_to.value, p.sweep_step.value, p.sweep_profiles.value)
-             == (60, 100, 20, 3), what="the sweep fields")
+    fill_sweep(page, session)     # every field on the server before the click (they arrive one by one)
     page.get_by_role("button", name="Run sweep").click()
     wait_for(lambda: session.sweep is not None, what="the sweep")
     sweep = session.sweep
@@ -739,7 +750,7 @@ def test_each_roughness_class_starts_with_a_road_exaggeration_that_keeps_the_roa
     run = wait_run(session, lambda s: s.road == original, "the original class again")
     wait_for(lambda: session.view.run is run and warning not in readout(page), what="the warning to go")
     assert not session.road_scale_chosen
-    session.panels.seed.value = found.seed                        # leave the tab's profile as it was
+    session.panels.seed.value = str(found.seed)                       # leave the tab's profile as it was
     session.request(seed=found.seed, profile=found.profile)
     wait_run(session, lambda s: s == found, "the tab's settings as found")
 

@@ -17,7 +17,7 @@ from explorer import scene as geo
 from explorer import session as ss
 from explorer.panels import history_start, plot_indices
 import test_explorer_browser as shared
-from test_explorer_browser import choose, expand_sweep, readout, wait_for, wait_run
+from test_explorer_browser import choose, expand_sweep, fill_sweep, readout, wait_for, wait_run
 
 browser, app, tab = shared.browser, shared.app, shared.tab      # the module-scoped fixtures, one set for this module
 
@@ -147,13 +147,7 @@ def test_sweep_plot_draws_mean_and_std_bands_and_marks_the_critical_speed(tab):
     the highest mean, named with its factor and value."""
     page, session = tab
     expand_sweep(page)
-    for label, value in (("From [km/h]", "60"), ("To [km/h]", "100"), ("Step [km/h]", "20"), ("Profiles", "3")):
-        field = page.get_by_label(label)
-        field.fill(value)
-        field.press("Enter")
-    p = session.panels
-    wait_for(lambda: (p.sweep_from.value, p.sweep_to.value, p.sweep_step.value, p.sweep_profiles.value)
-             == (60, 100, 20, 3), what="the sweep fields")
+    fill_sweep(page, session)
     settings = session.settings
     page.get_by_role("button", name="Run sweep").click()
     wait_for(lambda: session.sweep is not None and session.sweep_settings == settings, what="the sweep")

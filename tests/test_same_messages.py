@@ -22,12 +22,12 @@ CASES = [
     ("speed -3", "speed: must be > 0 km/h, got -3",
      ["run", "--speed", "-3"], None, {"speed": -3.0}),       # no TOML file holds one speed
     ("speeds -3", "speeds: must be > 0 km/h, got -3",
-     ["sweep", "--speeds", "-3"], "speeds = [-3]", {"sweep_from": -3.0}),
+     ["sweep", "--speeds", "-3"], "speeds = [-3]", {"sweep_from": "-3"}),
     ("profiles 0", "profiles: must be an integer >= 1, got 0",
-     ["sweep", "--profiles", "0"], "profiles = 0", {"sweep_profiles": 0}),
+     ["sweep", "--profiles", "0"], "profiles = 0", {"sweep_profiles": "0"}),
     ("a malformed range", "speeds: need START <= STOP and STEP > 0, got '100:50:10'",
-     ["sweep", "--speeds", "100:50:10"], 'speeds = "100:50:10"', {"sweep_from": 100.0, "sweep_to": 50.0,
-                                                                  "sweep_step": 10.0}),
+     ["sweep", "--speeds", "100:50:10"], 'speeds = "100:50:10"', {"sweep_from": "100", "sweep_to": "50",
+                                                                  "sweep_step": "10"}),
 ]
 
 
