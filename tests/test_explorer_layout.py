@@ -112,6 +112,13 @@ def test_a_simply_supported_span_shows_its_moment_and_contact_plots_and_every_la
     run = wait_run(session, lambda s: s.spans == (15.0,), "the simply supported run")
     wait_for(lambda: session.panels._run is run and len(session.panels.speed_curve_plot.data) == 4,
              what="the plots of the simply supported run and the speed curve's second series")
+    # and in the page: the continuous run's other plots gone, the speed curve's legend with the new series
+    # (measured before, the old plots would still push the contact plot down)
+    gone = [page.locator(_PLOT_CANVAS.format(title=title)) for title in ("C2 (sagging", "B1 (hogging")]
+    legend = page.locator("xpath=//div[contains(@class, 'uplot')][.//div[contains(@class, 'u-title')]"
+                          "[contains(., 'Factor vs speed')]]//*[contains(@class, 'u-legend')]")
+    wait_for(lambda: all(g.count() == 0 for g in gone) and "15 m · 2-axle · B: DAF" in " ".join(legend.all_inner_texts()),
+             what="the simply supported run's plots and speed-curve series drawn in the page")
     assert_all_in_view(page, demo_elements(page, ["Factor vs speed", "C1 (sagging", "Contact force per axle"]))
     assert_framed_between_the_panels(page, session, run)
     choose(page, "Span layout", "3×15 m")
