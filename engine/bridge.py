@@ -403,7 +403,7 @@ class BridgeModel:
 
     @cached_property
     def static_flexibility(self) -> np.ndarray:
-        """``K⁻¹`` (m/N) on the free DOFs (Cholesky-based; a sparse LU for a sparse model)."""
+        """``K⁻¹`` (m/N) on the free DOFs (Cholesky-based; a banded Cholesky factor for a sparse model)."""
         if self.sparse:
             return self.static_solve(np.eye(self.n_free), overwrite=True)
         factor = scipy.linalg.cho_factor(self.K)
