@@ -109,8 +109,9 @@ def run_explorer_benchmarks(repeat: int = 7, clients: int = 5, seconds: float = 
     return {
         "case": {"bridge_spans_m": list(case.spans), "vehicle": case.vehicle, "road": case.road,
                  "clients": clients, "seconds": seconds},
-        "control_to_run_ready": {"median_s": statistics.median(latencies), "max_s": max(latencies),
-                                 "repeat": repeat, "target_max_s": targets(clients)[0]},
+        "control_to_run_ready": {"median_s": statistics.median(latencies), "min_s": min(latencies),
+                                 "max_s": max(latencies), "repeat": repeat, "swaps_s": latencies,
+                                 "target_max_s": targets(clients)[0]},
         "frame_rate": {"per_client_fps": fps, "min_fps": min(fps), "target_fps": targets(clients)[1],
                        "per_client_mb_per_s": mbytes},
     }
@@ -121,7 +122,8 @@ def format_text(results: dict) -> str:
     return "\n".join([
         f"explorer: {c['vehicle']} on spans {'+'.join(f'{s:g}' for s in c['bridge_spans_m'])} m, road {c['road']}, "
         f"{c['clients']} clients streaming",
-        f"  control change -> new run ready: median {lat['median_s'] * 1e3:6.1f} ms  (max {lat['max_s'] * 1e3:.1f} ms, "
+        f"  control change -> new run ready: median {lat['median_s'] * 1e3:6.1f} ms  (min {lat['min_s'] * 1e3:.1f} ms, "
+        f"max {lat['max_s'] * 1e3:.1f} ms over {lat['repeat']}; "
         f"target: every swap <= {lat['target_max_s'] * 1e3:.0f} ms)",
         f"  frame rate per client: min {fr['min_fps']:.1f} fps  (median "
         f"{statistics.median(fr['per_client_fps']):.1f}; target >= {fr['target_fps']:.0f} fps; "
