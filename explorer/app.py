@@ -10,6 +10,7 @@ import viser
 
 from . import session as ss
 from .client_session import ClientSession
+from .streaming import Streamer
 
 
 class ExplorerApp:
@@ -24,6 +25,7 @@ class ExplorerApp:
         self.server.scene.set_up_direction("+z")
         self.server.gui.configure_theme(control_width="large", dark_mode=False)
         self.sessions: dict[int, ClientSession] = {}
+        self.streamer = Streamer()      # one streaming thread for every tab
         self._lock = threading.Lock()
         self.server.on_client_connect(self._connect)
         self.server.on_client_disconnect(self._disconnect)
@@ -34,7 +36,7 @@ class ExplorerApp:
         return f"http://{'127.0.0.1' if host in ('0.0.0.0', '') else host}:{self.server.get_port()}"
 
     def _connect(self, client: viser.ClientHandle) -> None:
-        session = ClientSession(client, self.output_dir, self.settings, self.event_run)
+        session = ClientSession(client, self.output_dir, self.settings, self.event_run, self.streamer)
         with self._lock:
             self.sessions[client.client_id] = session
 
@@ -49,6 +51,7 @@ class ExplorerApp:
             sessions, self.sessions = list(self.sessions.values()), {}
         for session in sessions:
             session.close()
+        self.streamer.stop()
         self.server.stop()
 
 

@@ -9,8 +9,8 @@
 * :mod:`explorer.recording_files` — the Save button's recordings (the run on screen, never re-simulated).
 
 Threads: GUI callbacks (viser's pool) only validate and queue work; the workers hand a finished run
-to the streaming thread through ``_pending`` (under ``lock``), paced at
-:data:`explorer.streaming.FRAME_RATE` frames per second. The underscored attributes are shared with
+to the streaming thread through ``_pending`` (under ``lock``) and :meth:`ClientSession.wake` it: the
+server's one :class:`explorer.streaming.Streamer` serves every session in turn, a woken one first. The underscored attributes are shared with
 those modules only.
 """
 
@@ -36,10 +36,14 @@ class ClientSession:
 
     event_run = None        # the EventRun shown by ``vbi explore --scenario`` (None: single crossings)
 
-    def __init__(self, client, output_dir=None, settings: ss.Settings | None = None, event_run=None) -> None:
+    def __init__(self, client, output_dir=None, settings: ss.Settings | None = None, event_run=None,
+                 streamer: streaming.Streamer | None = None) -> None:
         """``event_run``: an :class:`engine.traffic.EventRun` to show instead of single crossings (``vbi explore
-        --scenario``; :mod:`explorer.event_view`): nothing is re-simulated, the controls the file sets are off."""
+        --scenario``; :mod:`explorer.event_view`): nothing is re-simulated, the controls the file sets are off.
+        ``streamer``: the server's :class:`explorer.streaming.Streamer` (default: one of the session's own)."""
         self.client = client
+        self._own_streamer = streamer is None
+        self.streamer = streaming.Streamer() if streamer is None else streamer
         self.event_run = event_run
         self.output_dir = output_dir
         self.settings = settings or ss.Settings()
@@ -70,7 +74,6 @@ class ClientSession:
         self._aspect_dirty = False              # ... to get a new height (Taller plots)
         self.ghost = None                       # compare mode's GhostBeam (explorer.compare), streaming thread only
         self.road_scale_chosen = False          # the user set the road exaggeration (for this roughness class)
-        self._wake = threading.Event()
         self.save_button, self.saved_text = controls.add_recording_folder(client.gui, self.panels, output_dir)
         self.saved: list = []                  # paths of the recordings this session saved
         self._status_of: dict = {}              # control uuid → the message line of its folder
@@ -83,9 +86,7 @@ class ClientSession:
             for handle in (self.panels.speed_typed, self.panels.speed_set, self.panels.bump_typed, self.panels.bump_set):
                 handle.visible = False          # the scenario file sets the speed and the road
             self._pending = (event_run, None)
-        self._thread = threading.Thread(target=streaming.stream, args=(self,), name=f"vbi-stream-{client.client_id}",
-                                        daemon=True)
-        self._thread.start()
+        self.streamer.add(self)
 
     # -- public -----------------------------------------------------------------
     def current_run(self) -> ScenarioRun | None:
@@ -151,13 +152,19 @@ class ClientSession:
         self.rejected.append(message)
         (status or self.panels.status).content = f"**Rejected**: {message}"
 
+    def wake(self) -> None:
+        """Have the streaming thread serve this session next (a finished run, a new scale, a plot change)."""
+        self.streamer.wake(self)
+
     def close(self) -> None:
-        """Stop the session's threads (waits for the streaming thread to leave its loop)."""
+        """Stop the session's work: its simulator and sweep, and its stream (returns after a pass of it in
+        progress, if any: nothing writes to its scene afterwards)."""
         self._closed = True
         self.sweeper.stop()
         self.simulator.stop()
-        if threading.current_thread() is not self._thread:
-            self._thread.join(timeout=2.0)
+        self.streamer.remove(self)
+        if self._own_streamer:
+            self.streamer.stop()
 
     # -- sweep ------------------------------------------------------------------
     def start_sweep(self, v_from, v_to, v_step, n_profiles) -> None:
@@ -195,7 +202,7 @@ class ClientSession:
     def _on_ready(self, run: ScenarioRun, settings: ss.Settings, generation: int) -> None:
         with self.lock:
             self._pending = (run, settings)
-        self._wake.set()      # swap it in now, not at the next frame
+        self.wake()      # swap it in now, before the next plain frame of any session
 
     def _on_error(self, message: str, generation: int) -> None:
         self.reject(message)

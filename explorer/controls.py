@@ -344,7 +344,7 @@ def set_compare(session, on: bool) -> None:
         raise InputError("compare: no run is shown yet; wait for the first run")
     with session.lock:
         session._compare_wanted = (bool(on), (session.run, session.run_settings) if on else None)
-    session._wake.set()
+    session.wake()
 
 
 def _replot(session, x_axis: str | None = None, tall: bool | None = None) -> None:
@@ -356,7 +356,7 @@ def _replot(session, x_axis: str | None = None, tall: bool | None = None) -> Non
             session._plots_dirty = True
         if tall is not None:
             session._aspect_dirty = True
-    session._wake.set()
+    session.wake()
 
 
 def choose_preset(session, name: str) -> None:
@@ -428,3 +428,4 @@ def _set_scale(session, deck=None, road=None) -> None:
             session.road_scale_chosen = True     # kept over new profiles until the roughness class changes
         session._new_scale = scale
         session._scale_dirty = True
+    session.wake()

@@ -1,7 +1,8 @@
-"""The streaming thread of one tab's :class:`~explorer.client_session.ClientSession`: the only writer of
-its scene, paced at :data:`FRAME_RATE` frames per second.
+"""The streaming of the tabs' :class:`~explorer.client_session.ClientSession`\ s: one thread for every
+session of a server (:class:`Streamer`), the only writer of their scenes, each session at most
+:data:`FRAME_RATE` frames per second and all of them together within :data:`DUTY` of the wall time.
 
-Each pass swaps in a finished run the simulator handed on (:func:`install`), applies a new vertical
+Each pass of a session (:func:`stream_pass`) swaps in a finished run the simulator handed on (:func:`install`), applies a new vertical
 scale, draws the frame of the playback clock's time and, :data:`SLOW_RATE` times a second, moves the
 plot markers, the time slider and the clock text. The drawing itself is :class:`~explorer.scene_view.SceneView`'s
 and :class:`~explorer.panels.Panels`'; the camera views are :func:`explorer.scene.home_view` and
@@ -11,7 +12,9 @@ and :class:`~explorer.panels.Panels`'; the camera views are :func:`explorer.scen
 from __future__ import annotations
 
 import dataclasses
+import threading
 import time
+import traceback
 
 import numpy as np
 
@@ -25,8 +28,11 @@ from . import session as ss
 from .panels import MAX_CURVES, ROAD_EXAGGERATION, curve_label, factors_markdown, main_factor, show_road_warning
 from .scene_view import shown_road_heights
 
-FRAME_RATE = 40.0        # frames per second streamed to the browser
-SLOW_RATE = 8.0          # per second: plot markers, time slider, clock text
+FRAME_RATE = 40.0        # frames per second streamed to each browser (at most; fewer under load)
+DUTY = 0.5               # the share of the time the streaming passes of every session together may take ...
+BUSY_DUTY = 0.25         # ... and while a session's run is being simulated (the swap first, fewer frames)
+SLOW_RATE = 8.0          # per second: plot markers, time slider, clock text ...
+SLOW_EVERY = 5           # ... and at most every 5th pass of the session (under load, fewer with its frames)
 FOLLOW_AHEAD_M = 0.0     # the follow camera looks this far ahead of the truck (0: no panel covers the scene)
 
 
@@ -232,22 +238,31 @@ def show_background(panels, job) -> None:
         panels.background_cancel.visible = visible
 
 
-def stream(session) -> None:
-    """The streaming loop of ``session``, until it is closed or its client has gone."""
-    period = 1.0 / FRAME_RATE
-    last = time.perf_counter()
-    next_frame = last
-    next_slow = last
-    shown_key = None
-    while not session._closed:
-        now = time.perf_counter()
-        wall_dt, last = now - last, now
+@dataclasses.dataclass
+class StreamState:
+    """What the streamer keeps of one session between its passes (the streaming thread's only)."""
+
+    last: float                       # perf_counter of the previous pass (the playback clock advances by the gap)
+    next_frame: float                 # when its next plain frame is due
+    next_slow: float                  # when the plot markers, time slider and clock text are next due
+    shown_key: tuple | None = None    # (run, step, scale) of the frame on screen
+    since_slow: int = SLOW_EVERY      # passes since the slow parts were last shown
+
+
+def stream_pass(session, state: StreamState, now: float) -> bool:
+    """One pass of ``session``'s stream at ``now`` (:func:`time.perf_counter`): swap in a finished run
+    (:func:`install`), apply a new vertical scale and what the controls asked of the plots, draw the frame of
+    the playback clock's time and, :data:`SLOW_RATE` times a second but at most every :data:`SLOW_EVERY`\ th
+    pass, the slow parts (:func:`show_computing`, :func:`_show_clock`: each resends its plots' data).
+    Returns False when the session is closed or its client has gone (nothing more to stream)."""
+    wall_dt, state.last = now - state.last, now
+    try:
+        with session.lock:
+            pending = session._pending        # stays pending until it is on screen (see settled)
+            scale_dirty, session._scale_dirty = session._scale_dirty, False
+            plot_changes = session._compare_wanted is not None or session._plots_dirty or session._aspect_dirty
         try:
-            with session.lock:
-                pending = session._pending        # stays pending until it is on screen (see settled)
-                scale_dirty, session._scale_dirty = session._scale_dirty, False
-                plot_changes = session._compare_wanted is not None or session._plots_dirty or session._aspect_dirty
-            try:
+            if pending is not None or scale_dirty or plot_changes:
                 with session.client.atomic():
                     if pending is not None:
                         install(session, *pending)
@@ -257,39 +272,160 @@ def stream(session) -> None:
                             show_road_warning(session)
                     if plot_changes:
                         apply_plot_changes(session, session.playback.t)
-            finally:
-                with session.lock:
-                    if pending is not None and session._pending is pending:
-                        session._pending = None
-            if session.run is not None:
-                t = session.playback.advance(wall_dt)
-                k = ss.step_index(session.run.result.time, t)
-                key = (id(session.run), k, session.view.scale)
-                if key != shown_key:
-                    with session.client.atomic():
+        finally:
+            with session.lock:
+                if pending is not None and session._pending is pending:
+                    session._pending = None
+        if session.run is not None:
+            t = session.playback.advance(wall_dt)
+            k = ss.step_index(session.run.result.time, t)
+            key = (id(session.run), k, session.view.scale)
+            state.since_slow += 1
+            slow = now >= state.next_slow and state.since_slow >= SLOW_EVERY
+            if key != state.shown_key or slow or session.panels.follow.value:
+                with session.client.atomic():     # one message window for the whole pass
+                    if key != state.shown_key:
                         session.last_pose = session.view.frame(k)
                         if session.ghost is not None:         # compare mode: the reference at the same time
                             session.ghost.frame(t, session.view.scale)
-                    shown_key = key
-                    session.frames.tick()
-                if session.panels.follow.value:    # also while paused: the camera stays on the truck
-                    follow_camera(session.client.camera, session.last_pose)
-                if now >= next_slow:
-                    next_slow = now + 1.0 / SLOW_RATE
-                    show_computing(session, now)
-                    _show_clock(session, t, k)
-        except Exception as exc:  # a vanished client ends its stream; anything else is reported
-            if session._closed or session.client.client_id not in session.client._viser_server.get_clients():
-                return
-            session.panels.status.content = f"**Display error**: {exc}"
-        session.stream_passes += 1
-        next_frame += period
-        delay = next_frame - time.perf_counter()
-        if delay < -period:           # fell behind: do not try to catch up in a burst
-            next_frame = time.perf_counter()
-            delay = 0.0
-        if session._wake.wait(max(delay, 0.001)):
-            session._wake.clear()
+                        state.shown_key = key
+                        session.frames.tick()
+                    if session.panels.follow.value:    # also while paused: the camera stays on the truck
+                        follow_camera(session.client.camera, session.last_pose)
+                    if slow:
+                        state.next_slow, state.since_slow = now + 1.0 / SLOW_RATE, 0
+                        show_computing(session, now)
+                        _show_clock(session, t, k)
+    except Exception as exc:  # a vanished client ends its stream; anything else is reported
+        if session._closed or session.client.client_id not in session.client._viser_server.get_clients():
+            return False
+        session.panels.status.content = f"**Display error**: {exc}"
+    session.stream_passes += 1
+    return not session._closed
+
+
+class Streamer:
+    """One thread streams every session of a server, the only writer of their scenes.
+
+    Thirty tabs with a thread each kept thirty threads asking for the interpreter lock at 40 frames/s:
+    a simulation and a swap, which need it between their numpy and compiled calls, waited in line
+    behind them (swaps of a second in a lecture hall). Here one thread takes the sessions in turn:
+
+    * a session woken by :meth:`wake` (a finished run to swap in, a new scale, a plot change) is served
+      before any plain frame of the others, in the order woken;
+    * otherwise the session whose frame is most overdue is served (each at most :data:`FRAME_RATE`
+      frames/s; under load every session gets an equal share — a lower frame rate, never a backlog);
+    * after every pass the thread rests for long enough that the passes take at most ``duty`` of the
+      wall time: the rest of the interpreter lock stays free for the simulations, the swaps, viser's
+      sending and the GUI callbacks. A pass slowed down by them (waiting for the lock) makes the rest
+      longer too.
+    """
+
+    def __init__(self, frame_rate: float = FRAME_RATE, duty: float = DUTY, busy_duty: float = BUSY_DUTY) -> None:
+        self.period = 1.0 / frame_rate
+        self.duty, self.busy_duty = duty, busy_duty
+        self._cond = threading.Condition()
+        self._states: dict = {}           # session → StreamState, in the order added
+        self._urgent: list = []           # sessions woken, in order
+        self._serving = None              # the session of the pass in progress
+        self._rest_until = 0.0            # no plain frame before this (perf_counter)
+        self._stopped = False
+        self._thread: threading.Thread | None = None
+        self.passes = 0                   # passes served (all sessions)
+
+    def add(self, session) -> None:
+        """Stream ``session`` from now on (its first pass at once)."""
+        now = time.perf_counter()
+        with self._cond:
+            self._states[session] = StreamState(last=now, next_frame=now, next_slow=now)
+            self._urgent.append(session)
+            if self._thread is None and not self._stopped:
+                self._thread = threading.Thread(target=self._run, name="vbi-stream", daemon=True)
+                self._thread.start()
+            self._cond.notify_all()
+
+    def wake(self, session) -> None:
+        """Serve ``session`` before any plain frame of the others (a finished run, a control's change)."""
+        with self._cond:
+            if session in self._states and session not in self._urgent:
+                self._urgent.append(session)
+                self._cond.notify_all()
+
+    def remove(self, session) -> None:
+        """Stop streaming ``session``; when called from another thread, returns after its pass in progress
+        (if any) has ended: nothing writes to its scene any more."""
+        with self._cond:
+            self._states.pop(session, None)
+            if session in self._urgent:
+                self._urgent.remove(session)
+            if threading.current_thread() is not self._thread:
+                while self._serving is session:
+                    self._cond.wait()
+
+    def stop(self) -> None:
+        """End the thread (after its pass in progress)."""
+        with self._cond:
+            self._stopped = True
+            self._cond.notify_all()
+            thread = self._thread
+        if thread is not None and thread is not threading.current_thread():
+            thread.join(timeout=2.0)
+
+    @property
+    def sessions(self) -> list:
+        with self._cond:
+            return list(self._states)
+
+    def _simulating(self) -> bool:
+        """True while a run of any session is being simulated on the server's threads (a background run's
+        child process needs none of this process's interpreter lock)."""
+        return any(not session.simulator.idle and session.simulator.background is None for session in self.sessions)
+
+    def _next(self):
+        """(session, state) to serve now, waiting for it; ``None`` when stopped. Called holding the lock."""
+        while not self._stopped:
+            while self._urgent:
+                session = self._urgent.pop(0)
+                if session in self._states:
+                    return session, self._states[session]
+            now = time.perf_counter()
+            if not self._states:
+                self._cond.wait()
+                continue
+            chosen = min(self._states.items(), key=lambda item: item[1].next_frame)
+            due = max(chosen[1].next_frame, self._rest_until)
+            if due <= now:
+                return chosen
+            chosen = None             # no reference to a session while waiting (a closed one is freed)
+            self._cond.wait(due - now)
+        return None
+
+    def _run(self) -> None:
+        while True:
+            with self._cond:
+                chosen = self._next()
+                if chosen is None:
+                    return
+                session, state = chosen
+                self._serving = session
+            start, cpu = time.perf_counter(), time.thread_time()
+            try:
+                alive = stream_pass(session, state, start)
+            except Exception:         # not even its error could be shown: that session's stream ends, not the others'
+                traceback.print_exc()
+                alive = False
+            end, cost = time.perf_counter(), time.thread_time() - cpu
+            duty = self.busy_duty if self._simulating() else self.duty
+            with self._cond:
+                self._serving = None
+                self.passes += 1
+                if not alive:
+                    self._states.pop(session, None)
+                next_frame = state.next_frame + self.period
+                state.next_frame = end if next_frame < end - self.period else next_frame   # no catching up in a burst
+                self._rest_until = end + cost * (1.0 / duty - 1.0)
+                self._cond.notify_all()
+            chosen = session = state = None     # nothing of it kept while waiting for the next one
 
 
 def _show_clock(session, t: float, k: int) -> None:
