@@ -4,7 +4,10 @@
   slider move delivers to the server) to the new run being swapped into that session's scene
   (simulation, scene rebuild, plots and readouts queued), while all clients are streaming;
 * *frame rate*: scene frames per second streamed by each session with ``clients`` connected
-  (the crossings loop without their 1 s hold at the end, during which nothing moves).
+  (the crossings loop without their 1 s hold at the end, during which nothing moves), and the
+  message windows each client received per second: a frame reaches a browser in one window (viser
+  sends a frame's updates together); frames drawn faster than viser's sender can send them are
+  merged in its buffer, and only the windows reach the browser.
 
 The clients are in-process websocket clients speaking viser's protocol that receive (and
 discard) every message, so the server does all of its real work — scene updates, message
@@ -47,6 +50,8 @@ def _drain(url: str, stop: threading.Event, received: list) -> None:
             except ConnectionClosed:
                 return
             received[0] += len(message)
+            if len(received) > 1:       # the message windows too: one per frame that reaches the client
+                received[1] += 1
 
 
 def _wait(condition, timeout: float = 60.0, app=None) -> None:
@@ -73,7 +78,7 @@ def run_explorer_benchmarks(repeat: int = 7, clients: int = 5, seconds: float = 
 
     app = ExplorerApp(port=_free_port())
     stop = threading.Event()
-    received = [[0] for _ in range(clients)]
+    received = [[0, 0] for _ in range(clients)]
     threads = [threading.Thread(target=_drain, args=(app.url.replace("http", "ws"), stop, received[i]), daemon=True)
                for i in range(clients)]
     try:
@@ -94,12 +99,13 @@ def run_explorer_benchmarks(repeat: int = 7, clients: int = 5, seconds: float = 
         for s in sessions:   # count streaming, not the 1 s pause at the end of each crossing
             s.playback.hold_s = 0.0
         counts = [s.frames.count for s in sessions]
-        sent = [r[0] for r in received]
+        sent = [list(r) for r in received]
         start = time.perf_counter()
         time.sleep(seconds)
         elapsed = time.perf_counter() - start
         fps = [(s.frames.count - c) / elapsed for s, c in zip(sessions, counts)]
-        mbytes = [(r[0] - b) / elapsed / 1e6 for r, b in zip(received, sent)]
+        mbytes = [(r[0] - b[0]) / elapsed / 1e6 for r, b in zip(received, sent)]
+        windows = [(r[1] - b[1]) / elapsed for r, b in zip(received, sent)]
         case = session.run_settings
     finally:
         stop.set()
@@ -113,7 +119,8 @@ def run_explorer_benchmarks(repeat: int = 7, clients: int = 5, seconds: float = 
                                  "max_s": max(latencies), "repeat": repeat, "swaps_s": latencies,
                                  "target_max_s": targets(clients)[0]},
         "frame_rate": {"per_client_fps": fps, "min_fps": min(fps), "target_fps": targets(clients)[1],
-                       "per_client_mb_per_s": mbytes},
+                       "per_client_mb_per_s": mbytes, "per_client_received_per_s": windows,
+                       "min_received_per_s": min(windows)},
     }
 
 
@@ -127,5 +134,7 @@ def format_text(results: dict) -> str:
         f"target: every swap <= {lat['target_max_s'] * 1e3:.0f} ms)",
         f"  frame rate per client: min {fr['min_fps']:.1f} fps  (median "
         f"{statistics.median(fr['per_client_fps']):.1f}; target >= {fr['target_fps']:.0f} fps; "
+        f"received: min {fr['min_received_per_s']:.1f} message windows/s, median "
+        f"{statistics.median(fr['per_client_received_per_s']):.1f}; "
         f"{statistics.mean(fr['per_client_mb_per_s']):.2f} MB/s each)",
     ])

@@ -44,6 +44,14 @@ def shown_road_heights(run: ScenarioRun) -> np.ndarray:
     return np.interp(x, run.road.x, run.road.heights[0])
 
 
+def _set_if_changed(handle, name: str, value: np.ndarray) -> None:
+    """Assign the array ``value`` to ``handle``'s property ``name`` unless it holds equal values already (viser
+    checks too, but only after copying and casting it: most frames' colours are those of the frame before)."""
+    current = getattr(handle, name)
+    if not (current.shape == value.shape and np.array_equal(current, value)):
+        setattr(handle, name, value)
+
+
 class SceneView:
     """Scene nodes of one session under the root ``/vbi``."""
 
@@ -222,7 +230,7 @@ class SceneView:
             self.springs.points = springs
         segs, cols = geo.arrow_segments(pose)
         self.arrows.points = segs
-        self.arrows.colors = cols
+        _set_if_changed(self.arrows, "colors", cols)
         gaps = geo.gap_segments(pose)
         if len(gaps):
             self.gaps.points = gaps
@@ -233,7 +241,7 @@ class SceneView:
             marks, colours = geo.lift_off_marks(self.events, geo.surface_height(
                 xs, run.road.x, run.road.heights[0], model.x_nodes, w, scale))
             self.lift_marks.points = marks
-            self.lift_marks.colors = colours
+            _set_if_changed(self.lift_marks, "colors", colours)
         positions, texts = geo.arrow_labels(pose)
         for handle, position, text in zip(self.force_labels, positions, texts):
             handle.position = tuple(position)
