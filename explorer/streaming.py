@@ -29,8 +29,8 @@ from .panels import MAX_CURVES, ROAD_EXAGGERATION, curve_label, factors_markdown
 from .scene_view import shown_road_heights
 
 FRAME_RATE = 40.0        # frames per second streamed to each browser (at most; fewer under load)
-DUTY = 0.5               # the share of the time the streaming passes of every session together may take ...
-BUSY_DUTY = 0.25         # ... and while a session's run is being simulated (the swap first, fewer frames)
+DUTY = 0.65              # the share of the time the streaming passes of every session together may take ...
+BUSY_DUTY = 0.3          # ... and while a session's run is being simulated (the swap first, fewer frames)
 SLOW_RATE = 8.0          # per second: plot markers, time slider, clock text ...
 SLOW_EVERY = 5           # ... and at most every 5th pass of the session (under load, fewer with its frames)
 FOLLOW_AHEAD_M = 0.0     # the follow camera looks this far ahead of the truck (0: no panel covers the scene)
@@ -315,10 +315,15 @@ class Streamer:
       before any plain frame of the others, in the order woken;
     * otherwise the session whose frame is most overdue is served (each at most :data:`FRAME_RATE`
       frames/s; under load every session gets an equal share — a lower frame rate, never a backlog);
-    * after every pass the thread rests for long enough that the passes take at most ``duty`` of the
-      wall time: the rest of the interpreter lock stays free for the simulations, the swaps, viser's
-      sending and the GUI callbacks. A pass slowed down by them (waiting for the lock) makes the rest
-      longer too.
+    * after every pass the thread rests for long enough that its passes use at most ``duty`` of the time
+      (the pass's CPU time, i.e. the time it held the interpreter lock, against the pass and the rest
+      after it), ``busy_duty`` while a run is simulated on the server's threads: the rest of the lock
+      stays free for the simulations, the swaps, viser's sending (it must keep up, or the frames drawn
+      are merged in its buffer and never reach the browsers) and the GUI callbacks.
+
+    Measured with 30 in-process websocket clients (README, Explorer): with a thread per tab a swap took
+    up to 0.9–1.7 s and the clients received about one update a second; with this thread, swaps of
+    12–130 ms and every frame drawn reaches its client.
     """
 
     def __init__(self, frame_rate: float = FRAME_RATE, duty: float = DUTY, busy_duty: float = BUSY_DUTY) -> None:
