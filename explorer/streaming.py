@@ -322,8 +322,8 @@ class Streamer:
       are merged in its buffer and never reach the browsers) and the GUI callbacks.
 
     Measured with 30 in-process websocket clients (README, Explorer): with a thread per tab a swap took
-    up to 0.9–1.7 s and the clients received about one update a second; with this thread, swaps of
-    12–130 ms and every frame drawn reaches its client.
+    up to 0.6–1.7 s and each client received one or two updates a second; with this thread every swap
+    took at most 37 ms on the same busy machine, and every frame drawn reaches its client.
     """
 
     def __init__(self, frame_rate: float = FRAME_RATE, duty: float = DUTY, busy_duty: float = BUSY_DUTY) -> None:
