@@ -10,8 +10,8 @@
 
 Threads: GUI callbacks (viser's pool) only validate and queue work; the workers hand a finished run
 to the streaming thread through ``_pending`` (under ``lock``) and :meth:`ClientSession.wake` it: the
-server's one :class:`explorer.streaming.Streamer` serves every session in turn, a woken one first. The underscored attributes are shared with
-those modules only.
+server's one :class:`explorer.streaming.Streamer` serves every session in turn, a woken one first.
+The underscored attributes are shared with those modules only.
 """
 
 from __future__ import annotations
