@@ -23,13 +23,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import kernel
 from .bridge import BridgeModel, Section
 from .errors import check_finite_result
-from .simulate import Envelope, static_moment_history
+from .simulate import Envelope
 from .vehicle import Vehicle
 
 STATIC_STEP = 0.05  # m, spacing of vehicle positions for the static envelope (plus every node position)
-STATIC_CHUNK_VALUES = 400_000   # position × node values formed at once by the static envelope (3.2 MB)
 
 
 @dataclass
@@ -102,24 +102,14 @@ def _refined_extremes(model: BridgeModel, vehicle: Vehicle, front: np.ndarray, q
 
 def _extremes(model: BridgeModel, vehicle: Vehicle, front: np.ndarray, quantity: str, nodes: list[int]):
     """Over the front positions ``front`` (m): the largest and smallest static ``quantity`` at every node, and
-    the positions of the first largest and first smallest at ``nodes``; in chunks of positions, so that a
-    long bridge never holds every position's response at once."""
-    chunk = max(1, STATIC_CHUNK_VALUES // model.n_nodes)
-    largest = smallest = best_max = best_min = at_max = at_min = None
-    for first in range(0, len(front), chunk):
-        part = front[first:first + chunk]
-        values = _static_moments(model, vehicle, part, quantity)
-        level, top, bottom = values[:, nodes], values.max(axis=0), values.min(axis=0)
-        i_max, i_min = np.argmax(level, axis=0), np.argmin(level, axis=0)
-        here_max, here_min = level[i_max, np.arange(len(nodes))], level[i_min, np.arange(len(nodes))]
-        if largest is None:
-            largest, smallest, best_max, best_min, at_max, at_min = top, bottom, part[i_max], part[i_min], here_max, here_min
-            continue
-        np.maximum(largest, top, out=largest)
-        np.minimum(smallest, bottom, out=smallest)
-        better_max, better_min = here_max > at_max, here_min < at_min       # strict: the first one stays, as argmax
-        best_max, at_max = np.where(better_max, part[i_max], best_max), np.where(better_max, here_max, at_max)
-        best_min, at_min = np.where(better_min, part[i_min], best_min), np.where(better_min, here_min, at_min)
+    the positions of the first largest and first smallest at ``nodes`` (one compiled pass,
+    :func:`engine.kernel.static_extremes`: no position's response is stored)."""
+    table = model.dof_moment_flexibility if quantity == "moment" else model.dof_shear_flexibility
+    largest, smallest = np.zeros(model.n_nodes), np.zeros(model.n_nodes)
+    best_max, best_min = np.zeros(len(nodes)), np.zeros(len(nodes))
+    kernel.static_extremes(table, np.ascontiguousarray(front, dtype=float), vehicle.axle_offsets.astype(float),
+                           vehicle.static_loads.astype(float), float(model.length), float(model.bridge.element_length),
+                           np.asarray(nodes, dtype=np.int64), largest, smallest, best_max, best_min)
     return largest, smallest, best_max, best_min
 
 
@@ -128,10 +118,6 @@ def _sorted_unique(values: np.ndarray) -> np.ndarray:
     first call in a process (about 9 ms, a whole crossing's worth)."""
     ordered = np.sort(values, axis=None)
     return ordered[np.concatenate(([True], ordered[1:] != ordered[:-1]))]
-
-
-def _static_moments(model: BridgeModel, vehicle: Vehicle, front: np.ndarray, quantity: str = "moment") -> np.ndarray:
-    return static_moment_history(model, vehicle, front[:, None] - vehicle.axle_offsets[None, :], quantity)
 
 
 @dataclass

@@ -168,38 +168,77 @@ def residual_lines(table, element, shape, out):
             line[node] = s0 * r0[node] + s1 * r1[node] + s2 * r2[node] + s3 * r3[node]
 
 
+@njit(cache=True, fastmath=FAST_MATH, inline="always")
+def _static_line(table, x_row, P, length, le, line):
+    """``line[node] = −Σ_i P_i Σ_d N_d(ξ_i) table[dof_d, node]`` for the axles of ``x_row`` (m) on the deck
+    (zero when none is); returns whether an axle is on the deck."""
+    n_el = table.shape[0] // 2 - 1
+    n_nodes = table.shape[1]
+    for node in range(n_nodes):
+        line[node] = 0.0
+    loaded = False
+    for i in range(x_row.shape[0]):
+        x = x_row[i]
+        if x < 0.0 or x > length:
+            continue
+        loaded = True
+        el = min(max(int(np.floor(x / le)), 0), n_el - 1)
+        xi = min(max(x / le - el, 0.0), 1.0)
+        xi2 = xi * xi
+        xi3 = xi2 * xi
+        w = -P[i]
+        s0, s1 = w * (1.0 - 3.0 * xi2 + 2.0 * xi3), w * le * (xi - 2.0 * xi2 + xi3)
+        s2, s3 = w * (3.0 * xi2 - 2.0 * xi3), w * le * (xi3 - xi2)
+        row = uint64(2 * el)
+        r0, r1, r2, r3 = table[row], table[row + uint64(1)], table[row + uint64(2)], table[row + uint64(3)]
+        for node in range(n_nodes):
+            line[node] += s0 * r0[node] + s1 * r1[node] + s2 * r2[node] + s3 * r3[node]
+    return loaded
+
+
 @njit(cache=True, fastmath=FAST_MATH)
 def static_moments(table, X, P, length, le, out):
     """``out[t, node] = −Σ_i P_i Σ_d N_d(ξ_i) table[dof_d, node]``: nodal values of the static axle loads
     ``P`` (N, downward) standing at positions ``X[t]`` (m); ``table`` (2·n_nodes, n_nodes) is the response
     to unit upward nodal forces (:attr:`engine.bridge.BridgeModel.moment_flexibility`, expanded). Rows
     with no axle on the deck are not written: ``out`` must come zeroed."""
-    n_el = table.shape[0] // 2 - 1
-    n_nodes = table.shape[1]
+    line = np.zeros(table.shape[1])
     for t in range(X.shape[0]):
-        loaded = False
-        for i in range(X.shape[1]):
-            loaded = loaded or 0.0 <= X[t, i] <= length
-        if not loaded:
-            continue
-        line = out[t]
-        for node in range(n_nodes):
-            line[node] = 0.0
-        for i in range(X.shape[1]):
-            x = X[t, i]
-            if x < 0.0 or x > length:
-                continue
-            el = min(max(int(np.floor(x / le)), 0), n_el - 1)
-            xi = min(max(x / le - el, 0.0), 1.0)
-            xi2 = xi * xi
-            xi3 = xi2 * xi
-            w = -P[i]
-            s0, s1 = w * (1.0 - 3.0 * xi2 + 2.0 * xi3), w * le * (xi - 2.0 * xi2 + xi3)
-            s2, s3 = w * (3.0 * xi2 - 2.0 * xi3), w * le * (xi3 - xi2)
-            row = uint64(2 * el)
-            r0, r1, r2, r3 = table[row], table[row + uint64(1)], table[row + uint64(2)], table[row + uint64(3)]
+        if _static_line(table, X[t], P, length, le, line):
+            for node in range(line.shape[0]):
+                out[t, node] = line[node]
+
+
+@njit(cache=True, fastmath=FAST_MATH)
+def static_extremes(table, front, offsets, P, length, le, nodes, largest, smallest, best_max, best_min):
+    """Over the front-axle positions ``front`` (m; axle i at ``front − offsets[i]``): ``largest``/``smallest``
+    (n_nodes,) ← the largest / smallest static nodal value of :func:`static_moments` (0 with no axle on the
+    deck), and ``best_max``/``best_min`` (len(nodes),) ← the first position of the largest / smallest value
+    at each of ``nodes``. The same values as :func:`static_moments`, never stored."""
+    n_nodes, n_axles = table.shape[1], offsets.shape[0]
+    line, x_row = np.zeros(n_nodes), np.zeros(n_axles)
+    at_max, at_min = np.zeros(nodes.shape[0]), np.zeros(nodes.shape[0])
+    for t in range(front.shape[0]):
+        for i in range(n_axles):
+            x_row[i] = front[t] - offsets[i]
+        _static_line(table, x_row, P, length, le, line)
+        if t == 0:
             for node in range(n_nodes):
-                line[node] += s0 * r0[node] + s1 * r1[node] + s2 * r2[node] + s3 * r3[node]
+                largest[node] = line[node]
+                smallest[node] = line[node]
+            for k in range(nodes.shape[0]):
+                at_max[k] = at_min[k] = line[nodes[k]]
+                best_max[k] = best_min[k] = front[0]
+            continue
+        for node in range(n_nodes):
+            largest[node] = max(largest[node], line[node])
+            smallest[node] = min(smallest[node], line[node])
+        for k in range(nodes.shape[0]):       # strict: the first position of the extreme stays, as argmax
+            value = line[nodes[k]]
+            if value > at_max[k]:
+                at_max[k], best_max[k] = value, front[t]
+            if value < at_min[k]:
+                at_min[k], best_min[k] = value, front[t]
 
 
 @njit(cache=True)
