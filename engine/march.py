@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numba import njit
@@ -98,6 +99,12 @@ class Crossing:
     @property
     def integrator(self) -> Integrator:
         return self.tables.integrator
+
+    @cached_property
+    def kernel_inputs(self) -> tuple:
+        """The kernel's (:class:`engine.kernel.Scheme`, :class:`~engine.kernel.Deck`, :class:`~engine.kernel.Axles`,
+        :class:`~engine.kernel.Path`) of this crossing, formed once (a crossing is not changed after it is made)."""
+        return _kernel_inputs(self)
 
     @property
     def speeds(self) -> np.ndarray:
@@ -197,7 +204,7 @@ def march(c: Crossing, reducer, contact: str = "bilateral", entry: np.ndarray | 
     n_p = road.n_profiles
     if heights is None:
         heights = profile_columns(c.road)
-    scheme, deck, axles, path = _kernel_inputs(c)
+    scheme, deck, axles, path = c.kernel_inputs
     n_modes, n_axles, n_v = c.basis.n_modes, len(c.tables.P), c.tables.n_v
     state = kernel.State(np.zeros((3, n_modes, n_p)), np.zeros((3, n_v, n_p)), np.ones((n_axles, n_p)),
                          np.zeros((n_axles, n_p)))

@@ -14,7 +14,7 @@ import numpy as np
 from numba import njit, uint64
 
 from . import kernel
-from .march import Crossing, _kernel_inputs, start_forces
+from .march import Crossing, start_forces
 
 FAST_MATH = kernel.FAST_MATH
 
@@ -50,7 +50,7 @@ class Residual:
         n_axles = c.X.shape[1]
         element, shape = np.zeros(n_axles, dtype=np.int64), np.zeros((n_axles, 4))
         first = max(t0, c.first_coupled)                          # the first step that moves the bridge
-        kernel.shapes_under_axles(c.X[first], _kernel_inputs(c)[1], element, shape, np.zeros((n_axles, c.basis.n_modes)))
+        kernel.shapes_under_axles(c.X[first], c.kernel_inputs[1], element, shape, np.zeros((n_axles, c.basis.n_modes)))
         self.lines = np.zeros((n_axles, n_nodes))                 # at the start of the next step
         kernel.residual_lines(table, element, shape, self.lines)
         self.load = np.zeros(max(n_nodes, n_p))                   # scratch of the residual step
