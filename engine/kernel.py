@@ -648,7 +648,23 @@ def advance(t0, t1, scheme, deck, axles, path, heights, slopes, state, spare_bri
     ``t1``; ``spare_bridge``/``spare_vehicle`` have the shapes of ``state.bridge``/``state.vehicle``
     and are zero while the bridge is at rest. ``unilateral``: tyres may lift off; ``histories``:
     write every output, else only what the moment envelope needs.
+
+    One profile gets its own compiled copy of the march, in which every profile loop is known to run
+    once (the same arithmetic; measured: a step before the deck 0.74 → 0.2 µs, the loops' set-up, not
+    their work, had set its pace).
     """
+    if state.contact.shape[1] == 1:
+        _march_block(t0, t1, scheme, deck, axles, path, heights, slopes, state, spare_bridge, spare_vehicle, out,
+                     unilateral, histories, g, w, uint64(1))
+    else:
+        _march_block(t0, t1, scheme, deck, axles, path, heights, slopes, state, spare_bridge, spare_vehicle, out,
+                     unilateral, histories, g, w, uint64(state.contact.shape[1]))
+
+
+@njit(inline="always", _nrt=False)
+def _march_block(t0, t1, scheme, deck, axles, path, heights, slopes, state, spare_bridge, spare_vehicle, out,
+                 unilateral, histories, g, w, n_p):
+    """:func:`advance` for ``n_p`` (uint64) profiles."""
     bridge, vehicle, contact, q = state
     eta, eta_rate, forces, theta_forces, start_loads, out_vehicle, out_rate, out_contact, compression, road, \
         deck_out, elements, shapes, unsettled = out
@@ -656,8 +672,7 @@ def advance(t0, t1, scheme, deck, axles, path, heights, slopes, state, spare_bri
     F1, delta, r1, q1, w_deck, F = w.F1, w.delta, w.r1, w.q1, w.w_deck, w.F
     X, first_coupled = path.X, path.first_coupled
     P = axles.P
-    n_axles, n_p = contact.shape
-    n_p = uint64(n_p)
+    n_axles = contact.shape[0]
     n_modes = bridge.shape[1]
     n_v = vehicle.shape[1]
     dynamic = axles.dof.shape[0] > 0
