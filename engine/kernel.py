@@ -107,8 +107,10 @@ one hold only the vehicle's outputs; without histories ``eta_rate``, ``vehicle``
 ``contact``, ``compression``, ``road`` and ``deck`` are not written (they have no rows)."""
 
 
-Geometry = namedtuple("Geometry", "element shape psi psi0 G R A A_inv B1 B1_inv correction load_shape vehicle_static")
-"""What a step shares between all profiles (:func:`step_geometry`)."""
+Geometry = namedtuple("Geometry", "element shape psi psi0 G R A A_inv B1 B1_inv correction load_shape vehicle_static "
+                                  "pairs")
+"""What a step shares between all profiles (:func:`step_geometry`); ``pairs`` (n_axles (n_axles + 1) / 2, 2) the
+axle pairs (i, j ≥ i) of the upper triangle of ``G``, row by row."""
 
 Work = namedtuple("Work", "xs zb proj_x proj_z b F xf zv F1 delta r1 q1 w_deck lifted column loads "
                           "contact_column system ever_off")
@@ -304,7 +306,7 @@ def step_geometry(x_next, scheme, deck, axles, g):
     static loads take from the tyre law through the deck).
     """
     P, kt, ct, h, dof, Q, Rv, V, _, _ = axles
-    element, shape, psi, psi0, G, R, A, A_inv, B1, B1_inv, correction, load_shape, vehicle_static = g
+    element, shape, psi, psi0, G, R, A, A_inv, B1, B1_inv, correction, load_shape, vehicle_static, pairs = g
     w0 = scheme.w0
     length, le, inv_D, modal_damping, dof_modes, residual_flexibility, _, _, has_residual = deck
     n_axles = P.shape[0]
@@ -314,7 +316,7 @@ def step_geometry(x_next, scheme, deck, axles, g):
         for mode in range(n_modes):
             correction[mode, i] = -w0 * (psi0[i, mode] - psi[i, mode]) * inv_D[mode]
             load_shape[mode, i] = -inv_D[mode] * psi[i, mode]
-    _weighted_gram(psi, inv_D, G)
+    _weighted_gram(psi, inv_D, pairs, G)
     for i in range(n_axles):
         for j in range(n_axles):
             r = 0.0
@@ -337,29 +339,51 @@ def step_geometry(x_next, scheme, deck, axles, g):
 
 
 @njit(cache=True, fastmath=FAST_MATH, inline="always")
-def _weighted_gram(psi, weight, G):
-    """``G[i, j] = Σ_m ψ_im ψ_jm w_m``: the upper triangle, mirrored, four entries of a row side by side
-    (independent sums, each in the order m = 0, 1, …)."""
-    n, n_modes = psi.shape
-    for i in range(n):
-        j = i
-        while j + 4 <= n:
-            s0 = s1 = s2 = s3 = 0.0
-            for m in range(n_modes):
-                a = psi[i, m]
-                s0 += a * psi[j, m] * weight[m]
-                s1 += a * psi[j + 1, m] * weight[m]
-                s2 += a * psi[j + 2, m] * weight[m]
-                s3 += a * psi[j + 3, m] * weight[m]
-            G[i, j], G[i, j + 1], G[i, j + 2], G[i, j + 3] = s0, s1, s2, s3
-            j += 4
-        for j in range(j, n):
-            s = 0.0
-            for m in range(n_modes):
-                s += psi[i, m] * psi[j, m] * weight[m]
-            G[i, j] = s
-        for j in range(i + 1, n):
-            G[j, i] = G[i, j]
+def _weighted_gram(psi, weight, pairs, G):
+    """``G[i, j] = Σ_m ψ_im ψ_jm w_m`` over the upper triangle's ``pairs`` (i, j), mirrored: eight entries side by
+    side, then four, then one at a time — independent sums, each in the order m = 0, 1, … (a sum is a chain of
+    dependent multiply-adds; eight chains keep both of a core's multiply-add units busy)."""
+    n_modes, n_pairs = psi.shape[1], pairs.shape[0]
+    q = 0
+    while q + 8 <= n_pairs:
+        i0, j0, i1, j1 = pairs[q, 0], pairs[q, 1], pairs[q + 1, 0], pairs[q + 1, 1]
+        i2, j2, i3, j3 = pairs[q + 2, 0], pairs[q + 2, 1], pairs[q + 3, 0], pairs[q + 3, 1]
+        i4, j4, i5, j5 = pairs[q + 4, 0], pairs[q + 4, 1], pairs[q + 5, 0], pairs[q + 5, 1]
+        i6, j6, i7, j7 = pairs[q + 6, 0], pairs[q + 6, 1], pairs[q + 7, 0], pairs[q + 7, 1]
+        s0 = s1 = s2 = s3 = s4 = s5 = s6 = s7 = 0.0
+        for m in range(n_modes):
+            w = weight[m]
+            s0 += psi[i0, m] * psi[j0, m] * w
+            s1 += psi[i1, m] * psi[j1, m] * w
+            s2 += psi[i2, m] * psi[j2, m] * w
+            s3 += psi[i3, m] * psi[j3, m] * w
+            s4 += psi[i4, m] * psi[j4, m] * w
+            s5 += psi[i5, m] * psi[j5, m] * w
+            s6 += psi[i6, m] * psi[j6, m] * w
+            s7 += psi[i7, m] * psi[j7, m] * w
+        G[i0, j0], G[i1, j1], G[i2, j2], G[i3, j3] = s0, s1, s2, s3
+        G[i4, j4], G[i5, j5], G[i6, j6], G[i7, j7] = s4, s5, s6, s7
+        q += 8
+    while q + 4 <= n_pairs:
+        i0, j0, i1, j1 = pairs[q, 0], pairs[q, 1], pairs[q + 1, 0], pairs[q + 1, 1]
+        i2, j2, i3, j3 = pairs[q + 2, 0], pairs[q + 2, 1], pairs[q + 3, 0], pairs[q + 3, 1]
+        s0 = s1 = s2 = s3 = 0.0
+        for m in range(n_modes):
+            w = weight[m]
+            s0 += psi[i0, m] * psi[j0, m] * w
+            s1 += psi[i1, m] * psi[j1, m] * w
+            s2 += psi[i2, m] * psi[j2, m] * w
+            s3 += psi[i3, m] * psi[j3, m] * w
+        G[i0, j0], G[i1, j1], G[i2, j2], G[i3, j3] = s0, s1, s2, s3
+        q += 4
+    for q in range(q, n_pairs):
+        i, j = pairs[q, 0], pairs[q, 1]
+        s = 0.0
+        for m in range(n_modes):
+            s += psi[i, m] * psi[j, m] * weight[m]
+        G[i, j] = s
+    for q in range(n_pairs):
+        G[pairs[q, 1], pairs[q, 0]] = G[pairs[q, 0], pairs[q, 1]]
 
 
 SMALL_BATCH = 8   # below this many profiles a small matrix product runs its sum innermost, else its profiles
@@ -426,7 +450,7 @@ def coupled_step(p0, p1, t, coupled, scheme, deck, axles, path, heights, slopes,
     P, kt, ct, h, dof, Q, Rv, V, vehicle_load, has_load = axles
     length, le, inv_D, modal_damping, dof_modes, residual_flexibility, _, _, has_residual = deck
     X, road_index, road_weight, velocities, first_coupled = path
-    element, shape, psi, psi0, G, R, A, A_inv, B1, B1_inv, correction, load_shape, vehicle_static = g
+    element, shape, psi, psi0, G, R, A, A_inv, B1, B1_inv, correction, load_shape, vehicle_static, _ = g
     xs, zb, proj_x, proj_z, b, F, xf, zv, F1, delta, r1, q1, w_deck, lifted, column, loads, contact_column, system, _ = w
     bridge, vehicle, on, q0 = state
     n_axles = P.shape[0]
@@ -750,9 +774,10 @@ def _march_block(t0, t1, scheme, deck, axles, path, heights, slopes, state, spar
 def geometry_buffers(n_axles: int, n_modes: int) -> Geometry:
     """Work arrays of :func:`step_geometry`."""
     square = lambda: np.zeros((n_axles, n_axles))  # noqa: E731
+    pairs = np.array([(i, j) for i in range(n_axles) for j in range(i, n_axles)], dtype=np.int64).reshape(-1, 2)
     return Geometry(np.full(n_axles, -1, dtype=np.int64), np.zeros((n_axles, 4)), np.zeros((n_axles, n_modes)),
                     np.zeros((n_axles, n_modes)), square(), square(), square(), square(), square(), square(),
-                    np.zeros((n_modes, n_axles)), np.zeros((n_modes, n_axles)), np.zeros(n_axles))
+                    np.zeros((n_modes, n_axles)), np.zeros((n_modes, n_axles)), np.zeros(n_axles), pairs)
 
 
 def step_buffers(n_axles: int, n_modes: int, n_v: int, n_p: int) -> Work:
