@@ -673,22 +673,10 @@ def advance(t0, t1, scheme, deck, axles, path, heights, slopes, state, spare_bri
     and are zero while the bridge is at rest. ``unilateral``: tyres may lift off; ``histories``:
     write every output, else only what the moment envelope needs.
 
-    One profile gets its own compiled copy of the march, in which every profile loop is known to run
-    once (the same arithmetic; measured: a step before the deck 0.74 → 0.2 µs, the loops' set-up, not
-    their work, had set its pace).
+    One profile with bilateral tyres calls a compiled copy of the step in which every profile loop is
+    known to run once (the same arithmetic; measured: a step before the deck 0.74 → 0.3 µs: the loops'
+    set-up, not their work, had set its pace).
     """
-    if state.contact.shape[1] == 1:
-        _march_block(t0, t1, scheme, deck, axles, path, heights, slopes, state, spare_bridge, spare_vehicle, out,
-                     unilateral, histories, g, w, uint64(1))
-    else:
-        _march_block(t0, t1, scheme, deck, axles, path, heights, slopes, state, spare_bridge, spare_vehicle, out,
-                     unilateral, histories, g, w, uint64(state.contact.shape[1]))
-
-
-@njit(inline="always", _nrt=False)
-def _march_block(t0, t1, scheme, deck, axles, path, heights, slopes, state, spare_bridge, spare_vehicle, out,
-                 unilateral, histories, g, w, n_p):
-    """:func:`advance` for ``n_p`` (uint64) profiles."""
     bridge, vehicle, contact, q = state
     eta, eta_rate, forces, theta_forces, start_loads, out_vehicle, out_rate, out_contact, compression, road, \
         deck_out, elements, shapes, unsettled = out
@@ -696,7 +684,9 @@ def _march_block(t0, t1, scheme, deck, axles, path, heights, slopes, state, spar
     F1, delta, r1, q1, w_deck, F = w.F1, w.delta, w.r1, w.q1, w.w_deck, w.F
     X, first_coupled = path.X, path.first_coupled
     P = axles.P
-    n_axles = contact.shape[0]
+    n_axles, n_p = contact.shape
+    n_p = uint64(n_p)
+    one = n_p == 1 and not unilateral
     n_modes = bridge.shape[1]
     n_v = vehicle.shape[1]
     dynamic = axles.dof.shape[0] > 0
@@ -711,8 +701,12 @@ def _march_block(t0, t1, scheme, deck, axles, path, heights, slopes, state, spar
                     psi0[i, mode] = psi[i, mode]
             step_geometry(X[t + 1], scheme, deck, axles, g)
         current = State(current_bridge, current_vehicle, contact, q)
-        coupled_step(uint64(0), n_p, t, coupled, scheme, deck, axles, path, heights, slopes, current, next_bridge,
-                     next_vehicle, g, w)
+        if one:
+            coupled_step(uint64(0), uint64(1), t, coupled, scheme, deck, axles, path, heights, slopes, current,
+                         next_bridge, next_vehicle, g, w)
+        else:
+            coupled_step(uint64(0), n_p, t, coupled, scheme, deck, axles, path, heights, slopes, current, next_bridge,
+                         next_vehicle, g, w)
         if unilateral and dynamic:
             for p in range(n_p):
                 if not _settle_contact(p, t, coupled, scheme, deck, axles, path, heights, slopes, current,

@@ -213,7 +213,7 @@ def march(c: Crossing, reducer, contact: str = "bilateral", entry: np.ndarray | 
     if entry is not None:
         t0 = c.first_coupled
         state.vehicle[:] = np.asarray(entry, dtype=float).reshape(3, n_v, n_p)
-    _start(t0, deck, axles, path, heights[0], heights[1], state, g.psi)
+    _start(t0, deck, axles, path, heights[0], heights[1], state, g)
     if unilateral and c.tables.dynamic:     # a tyre that would pull or hangs above the road at the start is off
         v = c.tables
         forces = start_forces(c, state)
@@ -233,12 +233,11 @@ def march(c: Crossing, reducer, contact: str = "bilateral", entry: np.ndarray | 
     return out.unsettled.copy()
 
 
-@njit(cache=True)
-def _start(t, deck, axles, path, heights, slopes, state, psi):
-    """Shapes under the axles (into ``psi``) and road forces (into ``state.q``) at the starting step ``t``."""
-    element = np.zeros(psi.shape[0], dtype=np.int64)
-    shape = np.zeros((psi.shape[0], 4))
-    kernel.shapes_under_axles(path.X[t], deck, element, shape, psi)
+@njit(cache=True, _nrt=False)
+def _start(t, deck, axles, path, heights, slopes, state, g):
+    """Shapes under the axles (into ``g.psi``; ``g.element``/``g.shape`` as scratch) and road forces (into
+    ``state.q``) at the starting step ``t``."""
+    kernel.shapes_under_axles(path.X[t], deck, g.element, g.shape, g.psi)
     if axles.dof.shape[0] == 0:
         return
     for i in range(state.q.shape[0]):

@@ -25,6 +25,7 @@ def warm_up() -> float:
         raise KernelError(f"kernel: numba is not installed ({exc})") from None
     try:
         from .bridge import Bridge, build_bridge_model
+        from .factors import static_envelope
         from .integrators import wilson
         from .road import iso8608_profiles
         from .simulate import moment_envelope, path_extent, simulate
@@ -40,6 +41,7 @@ def warm_up() -> float:
         simulate(model, vehicle, 10.0, road, 0.5, integrator, 2, "unilateral")
         for modes in (2, "all"):
             moment_envelope(model, vehicle, 10.0, road, 0.5, integrator, modes)
+        static_envelope(model, vehicle)
     except NumbaError as exc:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise KernelError(f"kernel: the compiled time-stepping kernel could not be built ({first})") from None
