@@ -22,6 +22,7 @@ from functools import cached_property
 
 import numpy as np
 import scipy.linalg
+import scipy.linalg.lapack
 import scipy.sparse
 import scipy.sparse.linalg
 
@@ -406,8 +407,14 @@ class BridgeModel:
         """``K⁻¹`` (m/N) on the free DOFs (Cholesky-based; a banded Cholesky factor for a sparse model)."""
         if self.sparse:
             return self.static_solve(np.eye(self.n_free), overwrite=True)
-        factor = scipy.linalg.cho_factor(self.K)
-        return scipy.linalg.cho_solve(factor, np.eye(self.n_free))
+        # Cholesky factor and solve by LAPACK's dpotrf/dpotrs as scipy.linalg.cho_factor/cho_solve call them
+        # (the same numbers), without their argument checks
+        factor, info = scipy.linalg.lapack.dpotrf(self.K, lower=False, clean=False)
+        if info == 0:
+            inverse, info = scipy.linalg.lapack.dpotrs(factor, np.eye(self.n_free), lower=False)
+        if info != 0:
+            raise np.linalg.LinAlgError(f"static flexibility: K is not positive definite (LAPACK info {info})")
+        return inverse
 
     @cached_property
     def moment_flexibility(self) -> np.ndarray:
