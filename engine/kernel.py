@@ -335,7 +335,8 @@ def step_geometry(x_next, scheme, deck, axles, g):
                 B1[i, j] = (1.0 if i == j else 0.0) + kt[i] * R[i, j]
                 vehicle_static[i] += (h[i] * G[i, j] + kt[i] * R[i, j]) * P[j]
         _invert(A, A_inv, G)              # G (no longer needed) is the scratch
-        _invert(B1, B1_inv, G)
+        if has_residual:                  # without a residual B1 = I, and the step never reads B1⁻¹
+            _invert(B1, B1_inv, G)
 
 
 @njit(cache=True, fastmath=FAST_MATH, inline="always")
