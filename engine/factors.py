@@ -109,7 +109,8 @@ def _extremes(model: BridgeModel, vehicle: Vehicle, front: np.ndarray, quantity:
     best_max, best_min = np.zeros(len(nodes)), np.zeros(len(nodes))
     kernel.static_extremes(table, np.ascontiguousarray(front, dtype=float), vehicle.axle_offsets.astype(float),
                            vehicle.static_loads.astype(float), float(model.length), float(model.bridge.element_length),
-                           np.asarray(nodes, dtype=np.int64), largest, smallest, best_max, best_min)
+                           np.asarray(nodes, dtype=np.int64), largest, smallest, best_max, best_min,
+                           np.zeros(model.n_nodes + len(vehicle.axle_offsets) + 2 * len(nodes)))
     return largest, smallest, best_max, best_min
 
 

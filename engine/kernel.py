@@ -198,28 +198,28 @@ def _static_line(table, x_row, P, length, le, line):
     return loaded
 
 
-@njit(cache=True, fastmath=FAST_MATH)
-def static_moments(table, X, P, length, le, out):
+@njit(cache=True, fastmath=FAST_MATH, _nrt=False)
+def static_moments(table, X, P, length, le, out, line):
     """``out[t, node] = −Σ_i P_i Σ_d N_d(ξ_i) table[dof_d, node]``: nodal values of the static axle loads
     ``P`` (N, downward) standing at positions ``X[t]`` (m); ``table`` (2·n_nodes, n_nodes) is the response
     to unit upward nodal forces (:attr:`engine.bridge.BridgeModel.moment_flexibility`, expanded). Rows
-    with no axle on the deck are not written: ``out`` must come zeroed."""
-    line = np.zeros(table.shape[1])
+    with no axle on the deck are not written: ``out`` must come zeroed. ``line`` (n_nodes,) is scratch."""
     for t in range(X.shape[0]):
         if _static_line(table, X[t], P, length, le, line):
             for node in range(line.shape[0]):
                 out[t, node] = line[node]
 
 
-@njit(cache=True, fastmath=FAST_MATH)
-def static_extremes(table, front, offsets, P, length, le, nodes, largest, smallest, best_max, best_min):
+@njit(cache=True, fastmath=FAST_MATH, _nrt=False)
+def static_extremes(table, front, offsets, P, length, le, nodes, largest, smallest, best_max, best_min, work):
     """Over the front-axle positions ``front`` (m; axle i at ``front − offsets[i]``): ``largest``/``smallest``
     (n_nodes,) ← the largest / smallest static nodal value of :func:`static_moments` (0 with no axle on the
     deck), and ``best_max``/``best_min`` (len(nodes),) ← the first position of the largest / smallest value
-    at each of ``nodes``. The same values as :func:`static_moments`, never stored."""
-    n_nodes, n_axles = table.shape[1], offsets.shape[0]
-    line, x_row = np.zeros(n_nodes), np.zeros(n_axles)
-    at_max, at_min = np.zeros(nodes.shape[0]), np.zeros(nodes.shape[0])
+    at each of ``nodes``. The same values as :func:`static_moments`, never stored. ``work`` is scratch of
+    n_nodes + n_axles + 2·len(nodes) values."""
+    n_nodes, n_axles, n_best = table.shape[1], offsets.shape[0], nodes.shape[0]
+    line, x_row = work[:n_nodes], work[n_nodes:n_nodes + n_axles]
+    at_max, at_min = work[n_nodes + n_axles:n_nodes + n_axles + n_best], work[n_nodes + n_axles + n_best:]
     for t in range(front.shape[0]):
         for i in range(n_axles):
             x_row[i] = front[t] - offsets[i]

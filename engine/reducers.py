@@ -92,7 +92,7 @@ def _residual_node(t, node, elements, shapes, table, theta_forces, start_loads, 
         value[p] = u1
 
 
-@njit(cache=True, nogil=True, fastmath=FAST_MATH)
+@njit(cache=True, nogil=True, fastmath=FAST_MATH, _nrt=False)
 def _residual_step(elements, shapes, table, theta_forces, start_loads, coef, state, lines0, total, first, load):
     """``total[:, first + t, :] +=`` the residual response after each step t of a block (see :class:`Residual`);
     ``lines0`` holds the lines at the first step's start and is left at the last step's end; ``load``
@@ -321,7 +321,7 @@ class MomentEnvelope:
         return self._scaled_low.transpose(0, 2, 1)
 
 
-@njit(cache=True, nogil=True, fastmath=FAST_MATH)
+@njit(cache=True, nogil=True, fastmath=FAST_MATH, _nrt=False)
 def _envelope_block(eta, k, n, modes, has_residual, elements, shapes, table, theta_forces, start_loads, coef,
                     state, lines0, high, low, value, scales, scaled_high, scaled_low):
     """``high``/``low`` (n_nodes, n_p) ← max/min over rows ``k .. n-1`` of the block of the nodal total

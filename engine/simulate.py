@@ -140,7 +140,7 @@ def static_moment_history(model: BridgeModel, vehicle: Vehicle, X: np.ndarray, q
     out = np.zeros((X.shape[0], model.n_nodes))         # rows with no axle on the deck stay untouched
     table = model.dof_moment_flexibility if quantity == "moment" else model.dof_shear_flexibility
     kernel.static_moments(table, X, vehicle.static_loads.astype(float), float(model.length),
-                          float(model.bridge.element_length), out)
+                          float(model.bridge.element_length), out, np.zeros(model.n_nodes))
     return out
 
 
