@@ -101,8 +101,87 @@ def marker(time_s: np.ndarray, t: float) -> np.ndarray:
 
 
 X_AXES = {"time": "t [s]", "front-axle position": "front axle x [m]"}   # the history plots' x axis → its label
-PLOT_ASPECT = 2.0           # width / height of a history plot
-TALL_PLOT_ASPECT = 1.0      # ... with "Taller plots": twice as tall
+TALL_PLOTS = 2              # × every history plot's height with "Taller plots"
+
+# -- the Plots panel's layout --------------------------------------------------------------------------------
+# Every plot the Plots panel shows — the speed curve and each history plot of the layout — is given the same
+# canvas height, the panel's height at FIT_WINDOW_PX shared among them: at 1400 × 900 (a lecture-hall
+# laptop) they all fit without scrolling. viser reports no window height in CSS pixels (the camera's image
+# size is the scene canvas in device pixels: the screen's pixel ratio times viser's adaptive resolution),
+# so the heights are those of a window FIT_WINDOW_PX tall: a taller window leaves room under the plots, a
+# shorter one scrolls. The lengths below are CSS pixels of the page, measured in chromium with PLOTS_STYLE.
+FIT_WINDOW_PX = 900
+PANEL_HEAD_PX = 71          # the panel's drag bar and "Plots" header, and the room above the first plot
+PANEL_FOOT_PX = 8           # the room kept under the last plot
+PLOT_FRAME_PX = 12.5        # a plot's title line, border and margins (its canvas and legend apart)
+PLOT_GAP_PX = 6             # between two plots
+LEGEND_LINE_PX = 11.5       # a line of a plot's legend
+LEGEND_WIDTH_PX = 375       # the width a legend's entries and a title's words wrap in
+TITLE_LINE_PX = 14.5        # a title's second line
+TITLE_SCALE = 1.25          # a title's characters are wider than the legend's (0.875 em against 0.7 em)
+X_AXIS_PX = 27              # the x axis's tick values and ticks, inside the canvas
+Y_TICK_SPACE_PX = 18        # the least spacing of the y axis's ticks
+MIN_PLOT_PX = 70            # the least canvas height: below it the panel scrolls (layouts of 4 or more spans)
+MAX_PLOT_PX = 240           # the most (one span's three plots: 238 px)
+
+# Legend entries are "label: value" (the live value under the cursor, "--" elsewhere) behind a colour key:
+# their width estimated from the label's characters, on the wide side (a line too many wastes 11.5 px, one
+# too few pushes the last plot below the fold)
+_NARROW = set(" .,:;'|!()[]/-·ijlrtf")
+_WIDE = set("ABCDEFGHKMNOPQRSUVWXYZmw×")
+LEGEND_ENTRY_PX = 40        # the colour key, ": --" and the margin after an entry
+LEGEND_CHAR_PX = (3.6, 6.0, 8.0)   # a narrow, an ordinary and a wide character of the legend's font
+
+
+def legend_entry_px(label: str) -> float:
+    """The estimated width (CSS px) of one legend entry of a Plots-panel plot whose series is ``label``."""
+    narrow, normal, wide = LEGEND_CHAR_PX
+    return LEGEND_ENTRY_PX + sum(narrow if c in _NARROW else wide if c in _WIDE else normal for c in label)
+
+
+def _wrapped_lines(widths, line_px: float) -> int:
+    """Lines taken by items of these ``widths`` wrapping like words in ``line_px``."""
+    lines, used = 1, 0.0
+    for w in widths:
+        if used and used + w > line_px:
+            lines, used = lines + 1, 0.0
+        used += w
+    return lines
+
+
+def legend_lines(labels) -> int:
+    """How many lines the legend of a Plots-panel plot with these series ``labels`` (the x series' first)
+    takes: its entries wrap like words in :data:`LEGEND_WIDTH_PX`."""
+    return _wrapped_lines([legend_entry_px(str(label)) for label in labels], LEGEND_WIDTH_PX)
+
+
+def title_lines(title: str) -> int:
+    """How many lines a Plots-panel plot's ``title`` takes (its font is :data:`TITLE_SCALE` × the legend's)."""
+    return _wrapped_lines([TITLE_SCALE * (legend_entry_px(word) - LEGEND_ENTRY_PX + LEGEND_CHAR_PX[0])
+                           for word in title.split(" ")], LEGEND_WIDTH_PX)
+
+
+def fitted_height(plots, window_px: float = FIT_WINDOW_PX) -> int:
+    """The canvas height (px) of each of ``plots`` — ``(title, series labels)`` of every plot the Plots panel
+    shows, in its order — so that all of them, stacked in the panel, fit a window ``window_px`` tall;
+    between :data:`MIN_PLOT_PX` and :data:`MAX_PLOT_PX`."""
+    n = max(1, len(plots))
+    frames = sum(PLOT_FRAME_PX + TITLE_LINE_PX * (title_lines(title) - 1) + LEGEND_LINE_PX * legend_lines(labels)
+                 for title, labels in plots)
+    free = window_px - PANEL_HEAD_PX - PANEL_FOOT_PX - frames - (n - 1) * PLOT_GAP_PX
+    return int(min(MAX_PLOT_PX, max(MIN_PLOT_PX, free // n)))
+
+
+# The Plots panel's compact frames (the panel docked at the left edge only: viser's expand window and the
+# control panel's sweep plot keep theirs): the title on a tight line, the legend's lines close together,
+# the plots a few pixels apart
+PLOTS_STYLE = ("<style>[data-dock-edge='left'] .uplot .u-title { padding: 1px 0 0; line-height: 1.1; } "
+               "[data-dock-edge='left'] .uplot .u-legend { margin: -0.3em 0 0 0; line-height: 1; } "
+               "[data-dock-edge='left'] .uplot .u-legend tr, [data-dock-edge='left'] .uplot .u-legend th, "
+               "[data-dock-edge='left'] .uplot .u-legend td { line-height: 1.05; padding-top: 0; padding-bottom: 0; } "
+               "[data-dock-edge='left'] .uplot-container { margin-top: 2px; margin-bottom: 2px; }</style>")
+SPEED_CURVE_ORDER = 1.0     # GUI order in the Plots panel: the speed curve on top, the history plots under it
+HISTORY_ORDER = 2.0
 
 
 def plot_x(run: ScenarioRun, idx: np.ndarray, position_axis: bool) -> np.ndarray:
@@ -214,11 +293,32 @@ def _series(labels: list[str], extra: tuple = (), x_label: str = "t [s]", refere
 # little above 0: its zeros fall below the plot (uPlot clips them) and only the near-vertical spike to 1
 # at the current time is drawn — a cursor, not a line along the bottom.
 _NOW_SCALE = {"now": up.Scale(range=(0.05, 1.0)), "x": up.Scale(time=False)}
-# a y axis wide enough for signed thousands ("−1,500"), whose minus sign a narrower one cuts off
-_AXES = (up.Axis(), up.Axis(size=70), up.Axis(scale="now", show=False))
+# a compact x axis (its tick values under short ticks: uPlot's default takes 50 px of a plot's height) and a
+# y axis wide enough for signed thousands ("−1,500"), whose minus sign a narrower one cuts off, with ticks
+# as close as 18 px (three or more values on the smallest plot)
+_X_AXIS = up.Axis(size=X_AXIS_PX, gap=2, ticks={"size": 4})
+_AXES = (_X_AXIS, up.Axis(size=70, space=Y_TICK_SPACE_PX), up.Axis(scale="now", show=False))
 # the contact plot's lift-off band: the same trick as the marker, filled down to the plot's bottom
 _CONTACT_SCALES = {**_NOW_SCALE, "lift": up.Scale(range=(0.05, 1.0))}
+
+
+def _pinned_x(scales: dict, x: np.ndarray) -> dict:
+    """``scales`` with the x scale's range pinned to the plotted ``x`` values' first and last: viser keeps a
+    zoom over data updates and falls back to this range — an automatic x range was lost (null, then stuck at
+    0..1: a blank plot) when a plot's height and data changed in the same redraw."""
+    return {**scales, "x": up.Scale(time=False, range=(float(x[0]), float(x[-1])))}
 _CONTACT_AXES = (*_AXES, up.Axis(scale="lift", show=False))
+_SPEED_CURVE_AXES = (_X_AXIS, up.Axis(space=Y_TICK_SPACE_PX))
+# the speed curve's x axis: the speed slider's range, fixed (a point added never moves the others; an
+# automatic range of the runs' speeds — one speed, a zero span — was lost, null, when the plot's height and
+# data changed in the same redraw: the plot went blank)
+SPEED_CURVE_X = (0.0, ss.SPEED_KMH[1] + 10.0)
+
+
+def _fitting(plot) -> tuple[str, list[str]]:
+    """``(title, series labels)`` of a plot: a uPlot handle or the arguments it is made with."""
+    title, series = (plot["title"], plot["series"]) if isinstance(plot, dict) else (plot.title, plot.series)
+    return title or "", [s.get("label", "") for s in series]
 _ZERO = up.Series(label="0 kN", stroke="#868e96", width=1.0, dash=(4.0, 4.0))
 _LIFT_OFF = up.Series(label="lift-off", scale="lift", stroke="rgba(224, 49, 49, 0.0)", width=0.0,
                       fill="rgba(224, 49, 49, 0.18)")
@@ -344,22 +444,26 @@ class Panels:
         # right edge: the speed curve and the history plots beside the scene and the controls (none below
         # the controls' fold), the scene between them and covered by neither (explorer.scene.home_view)
         self.plot_panel = gui.add_panel()
-        with self.plot_panel.add_tab("Plots", viser.Icon.CHART_LINE):
-            self.speed_curve_holder = gui.add_folder("Speed curve")   # every run shown: its main factor at its speed
-            self.plots = gui.add_folder("Histories")
+        # Its tab holds the plots themselves (no folders: their headers would take the room of a plot), the
+        # speed curve (every run shown: its main factor at its speed) at the top, the history plots under it
+        # (built with the first run, see build_plots), their options in a folder under them.
+        self.plots_tab = self.plot_panel.add_tab("Plots", viser.Icon.CHART_LINE)
+        with self.plots_tab:
+            self.plots_style = gui.add_html(PLOTS_STYLE, order=0.0)
+            self.plots = gui.add_folder("Plot options", order=AFTER_PLOTS)
         self.plot_panel.dock_left()
         self.plot_panel.set_width(PLOTS_WIDTH_PX)
         gui.main_panel.dock_right()
         self.speed_curve_plot = None
         self._speed_curve_labels: tuple = ()
-        with self.plots:            # the plots' options under the plots (built later, see build_plots)
+        with self.plots:
             self.show_approach = gui.add_checkbox("Show approach", False, order=AFTER_PLOTS,
                                                   hint="plot the whole run, the approach included")
             self.x_axis = gui.add_dropdown("x axis", tuple(X_AXES), initial_value="time", order=AFTER_PLOTS + 1,
                                            hint="time, or the front axle's position (m from the bridge's left end)")
             self.tall_plots = gui.add_checkbox("Taller plots", False, order=AFTER_PLOTS + 2,
-                                               hint="every history plot twice as tall (the corner button of a plot "
-                                                    "opens it large)")
+                                               hint="every history plot twice as tall, the panel scrolls (the corner "
+                                                    "button of a plot opens it large)")
             self.plots_status = gui.add_markdown("", order=AFTER_PLOTS + 3)   # a rejected x axis or plot height
         with gui.add_folder("Speed sweep", expand_by_default=False):
             # text fields read when Run sweep is clicked (explorer.controls.typed_sweep), not number boxes
@@ -379,7 +483,8 @@ class Panels:
 
     # -- plots -------------------------------------------------------------------
     def build_plots(self, run: ScenarioRun) -> None:
-        """(Re)create the history plots for ``run``'s sections and axles."""
+        """(Re)create the history plots for ``run``'s sections and axles, every plot of the Plots panel
+        :meth:`fit_plots` tall."""
         for handle in list(self.moment_plots.values()) + [self.contact_plot]:
             if handle is not None:
                 handle.remove()
@@ -387,43 +492,61 @@ class Panels:
         idx = plot_indices(len(run.result.time), start=history_start(run, self.show_approach.value))
         position, ref = self.position_axis, self.reference
         x_label = X_AXES[self.x_axis.value]
-        with self.plots:
-            for section in run.model.sections:
-                kind = "sagging" if section.kind == "sagging" else "hogging"
-                data = _moment_plot(run, section, idx, 0.0, position, ref)
-                refs = (ref.label,) if len(data) == 5 else ()
-                note = f" — {cmp.NO_REFERENCE_DECK}" if ref is not None and not refs else ""
-                self.moment_plots[section.name] = self.gui.add_uplot(
-                    data=data, series=_widen(_series(["total", "static"], x_label=x_label, reference=refs),
-                                             self.line_scale),
-                    title=f"{section.name} ({kind}, x = {section.x:g} m): moment [kN·m]{note}",
-                    scales=_NOW_SCALE, axes=_AXES, aspect=self.plot_aspect)
-            labels = axle_labels(run)
-            refs = () if ref is None else tuple(f"ref axle {i + 1}" for i in range(ref.run.scenario.vehicle.n_axles))
-            self.contact_plot = self.gui.add_uplot(
-                data=_contact_plot(run, idx, 0.0, position, ref),
-                series=_widen(_series(labels, (_ZERO, _LIFT_OFF), x_label, refs), self.line_scale),
-                title=("Contact force per axle [kN] (vehicle.axle)" if hasattr(run, "event") else
-                       "Contact force per axle [kN]") + (f" (dashed: {ref.label})" if ref is not None else ""),
-                scales=_CONTACT_SCALES, axes=_CONTACT_AXES, aspect=self.plot_aspect)
-        self._idx = idx
-        self._run = run
+        plots = {}                      # name → the add_uplot arguments
+        for section in run.model.sections:
+            kind = "sagging" if section.kind == "sagging" else "hogging"
+            data = _moment_plot(run, section, idx, 0.0, position, ref)
+            refs = (ref.label,) if len(data) == 5 else ()
+            note = f" — {cmp.NO_REFERENCE_DECK}" if ref is not None and not refs else ""
+            plots[section.name] = dict(
+                data=data, series=_widen(_series(["total", "static"], x_label=x_label, reference=refs), self.line_scale),
+                title=f"{section.name} ({kind}, x = {section.x:g} m): moment [kN·m]{note}",
+                scales=_pinned_x(_NOW_SCALE, data[0]), axes=_AXES)
+        labels = axle_labels(run)
+        refs = () if ref is None else tuple(f"ref axle {i + 1}" for i in range(ref.run.scenario.vehicle.n_axles))
+        data = _contact_plot(run, idx, 0.0, position, ref)
+        contact = dict(
+            data=data, series=_widen(_series(labels, (_ZERO, _LIFT_OFF), x_label, refs), self.line_scale),
+            title=("Contact force per axle [kN] (vehicle.axle)" if hasattr(run, "event") else
+                   "Contact force per axle [kN]") + (f" (dashed: {ref.label})" if ref is not None else ""),
+            scales=_pinned_x(_CONTACT_SCALES, data[0]), axes=_CONTACT_AXES)
+        speed = [] if self.speed_curve_plot is None else [_fitting(self.speed_curve_plot)]
+        height = fitted_height([*speed, *(_fitting(kw) for kw in (*plots.values(), contact))])
+        history = height * (TALL_PLOTS if self.tall_plots.value else 1)
+        with self.plots_tab:
+            for i, (name, kw) in enumerate(plots.items()):
+                self.moment_plots[name] = self.gui.add_uplot(**kw, height=history, order=HISTORY_ORDER + i)
+            self.contact_plot = self.gui.add_uplot(**contact, height=history, order=HISTORY_ORDER + len(plots))
+        if self.speed_curve_plot is not None and self.speed_curve_plot.height != height:
+            self.speed_curve_plot.height = height
+        self._idx, self._run, self._x = idx, run, plot_x(run, idx, position)
+
+    def panel_plots(self) -> list:
+        """The plots the Plots panel shows, top to bottom: the speed curve, the moment plots, the contact plot."""
+        return [h for h in (self.speed_curve_plot, *self.moment_plots.values(), self.contact_plot) if h is not None]
+
+    def plot_height(self) -> int:
+        """The canvas height (px) every plot of the Plots panel shares (:func:`fitted_height`); the history
+        plots are :data:`TALL_PLOTS` times as tall with *Taller plots*."""
+        return fitted_height([_fitting(h) for h in self.panel_plots()])
+
+    def fit_plots(self) -> None:
+        """Give every plot of the Plots panel its height (:meth:`plot_height`; the browser redraws those
+        that change)."""
+        height = self.plot_height()
+        for handle in self.panel_plots():
+            tall = TALL_PLOTS if self.tall_plots.value and handle is not self.speed_curve_plot else 1
+            if handle.height != height * tall:
+                handle.height = height * tall
 
     @property
     def position_axis(self) -> bool:
         """True when the history plots' x axis is the front axle's position (m), not the time (s)."""
         return self.x_axis.value == "front-axle position"
 
-    @property
-    def plot_aspect(self) -> float:
-        """Width / height of the history plots: :data:`TALL_PLOT_ASPECT` with *Taller plots*."""
-        return TALL_PLOT_ASPECT if self.tall_plots.value else PLOT_ASPECT
-
     def set_plot_height(self) -> None:
-        """Give every history plot the aspect of :attr:`plot_aspect` (the browser redraws it)."""
-        for handle in (*self.moment_plots.values(), self.contact_plot):
-            if handle is not None:
-                handle.aspect = self.plot_aspect
+        """*Taller plots* changed: every plot's height again (:meth:`fit_plots`)."""
+        self.fit_plots()
 
     def window_start(self, run: ScenarioRun) -> float:
         """Time (s) the history plots start at, and the playback loop: 0 with *Show approach*, else
@@ -435,10 +558,17 @@ class Panels:
         the window of :func:`history_start`, the marker at ``t`` (s)."""
         idx = plot_indices(len(run.result.time), start=history_start(run, self.show_approach.value))
         position, ref = self.position_axis, self.reference
+        x = plot_x(run, idx, position)
+        rescale = (x[0], x[-1]) != (self._x[0], self._x[-1])      # the x range pinned anew (the plot redrawn)
         for section in run.model.sections:
-            self.moment_plots[section.name].data = _moment_plot(run, section, idx, t, position, ref)
+            handle = self.moment_plots[section.name]
+            if rescale:
+                handle.scales = _pinned_x(_NOW_SCALE, x)
+            handle.data = _moment_plot(run, section, idx, t, position, ref)
+        if rescale:
+            self.contact_plot.scales = _pinned_x(_CONTACT_SCALES, x)
         self.contact_plot.data = _contact_plot(run, idx, t, position, ref)
-        self._idx, self._run = idx, run
+        self._idx, self._run, self._x = idx, run, x
 
     def update_markers(self, t: float) -> None:
         """Move the current-time marker of every history plot to ``t`` (s)."""
@@ -489,12 +619,17 @@ class Panels:
                       points={"show": True, "size": 7}) for i, n in enumerate(labels)]
         series.append(up.Series(label="this run", stroke="#e03131", width=0.0,
                                 points={"show": True, "size": 14, "width": 3, "fill": "rgba(0,0,0,0)"}))
-        with self.speed_curve_holder:
-            self.speed_curve_plot = self.gui.add_uplot(data=data, series=_widen(series, self.line_scale), aspect=1.6,
-                                                       title="Factor vs speed (every run shown)",
-                                                       scales={"x": up.Scale(time=False),
-                                                               "y": up.Scale(range=y_range)})
+        title = "Factor vs speed (every run shown)"
+        series = _widen(series, self.line_scale)
+        history = [_fitting(h) for h in (*self.moment_plots.values(), self.contact_plot) if h is not None]
+        height = fitted_height([(title, [s["label"] for s in series]), *history])
+        with self.plots_tab:
+            self.speed_curve_plot = self.gui.add_uplot(data=data, series=series, title=title, height=height,
+                                                       scales={"x": up.Scale(time=False, range=SPEED_CURVE_X),
+                                                               "y": up.Scale(range=y_range)},
+                                                       axes=_SPEED_CURVE_AXES, order=SPEED_CURVE_ORDER)
         self._speed_curve_labels = (labels, y_range)
+        self.fit_plots()        # a legend of more lines: every plot a little lower
 
     def show_sweep(self, result: SweepResult, critical: tuple[str, Critical]) -> None:
         """Plot the sweep's mean factors over speed, each with a band of ± one standard deviation over

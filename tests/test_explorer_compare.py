@@ -118,16 +118,19 @@ def test_position_axis_plots_the_histories_over_the_front_axle_position(tab):
 
 
 def test_taller_plots_double_the_history_plots_height_and_a_plot_opens_large(tab):
-    """"Taller plots" in the page: every history plot is drawn twice as tall at the same width, and
-    back; a plot's corner button (viser's expand) opens it in a large window."""
+    """"Taller plots" in the page: every history plot is drawn twice as tall as the height the Plots panel
+    gives them (explorer.panels.fitted_height) at the same width, and back, the speed curve as it was; a
+    plot's corner button (viser's expand) opens it in a large window."""
     page, session = tab
-    before = chart(page, "C1 (sagging")
-    assert before["height"] == pytest.approx(before["width"] / 2, abs=1.5)
+    fitted = session.panels.plot_height()
+    before = chart(page, "C1 (sagging", lambda c: c["height"] == fitted)
+    speed = chart(page, "Factor vs speed", lambda c: c["height"] == fitted)
     page.get_by_label("Taller plots").check()
     after = chart(page, "C1 (sagging", lambda c: c["height"] > 1.5 * before["height"])
-    assert after["width"] == before["width"] and after["height"] == pytest.approx(after["width"], abs=1.5)
-    contact = chart(page, "Contact force per axle", lambda c: c["height"] > 0.9 * c["width"])
+    assert after["width"] == before["width"] and after["height"] == 2 * fitted
+    contact = chart(page, "Contact force per axle", lambda c: c["height"] == 2 * fitted)
     assert contact["width"] == before["width"]
+    assert chart(page, "Factor vs speed")["height"] == speed["height"]
     page.get_by_label("Taller plots").uncheck()
     chart(page, "C1 (sagging", lambda c: c["height"] == before["height"])
     plot = page.locator(".uplot-container", has_text="C1 (sagging")
