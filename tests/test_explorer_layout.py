@@ -126,6 +126,84 @@ def test_a_simply_supported_span_shows_its_moment_and_contact_plots_and_every_la
     assert_framed_between_the_panels(page, session, run)
 
 
+# Every plot of the Plots panel (viser's uPlot frames outside the control panel and the expand window): its
+# title, the frame's geometry (_GEOMETRY), its canvas's height and its legend's text
+_PANEL_PLOTS = f"""() => [...document.querySelectorAll('.uplot-container')]
+  .filter(el => !el.closest("[data-testid='floating-panel'], .mantine-Modal-root"))
+  .map(el => ({{title: (el.querySelector('.u-title') || {{}}).textContent || '',
+               canvas: el.querySelector('canvas').getBoundingClientRect().height,
+               canvas_width: el.querySelector('canvas').getBoundingClientRect().width,
+               legend: (el.querySelector('.u-legend') || {{}}).innerText || '', ...({_GEOMETRY})(el)}}))"""
+
+
+def shown_plots(page, session, run) -> list[dict] | None:
+    """The Plots panel's plots as the page draws them once it shows ``run``'s: ``None`` until the run's
+    plots are swapped in on the server, the page shows exactly their titles in their order (the previous
+    layout's gone), each canvas as tall as the server made it and as wide as its frame, and the speed curve's
+    legend with the run's series; then one dict per plot (title, box, scroller, scrolled, canvas size)."""
+    from explorer.panels import curve_label
+
+    p = session.panels
+    handles = [h for h in (p.speed_curve_plot, *p.moment_plots.values(), p.contact_plot) if h is not None]
+    if p._run is not run or p.speed_curve_plot is None or session.run_settings is None:
+        return None
+    label = curve_label(run, session.run_settings)
+    found = page.evaluate(_PANEL_PLOTS)
+    if [f["title"] for f in found] != [h.title for h in handles] or label not in found[0]["legend"]:
+        return None
+    if any(h.height is not None and abs(f["canvas"] - h.height) > 0.5 for f, h in zip(found, handles)):
+        return None                     # a height the server set not drawn yet
+    if any(f["canvas_width"] < f["box"]["right"] - f["box"]["left"] - 3 for f in found):
+        return None                     # a new plot not yet as wide as its frame (its legend wraps at every entry)
+    return found
+
+
+def assert_every_plot_in_view(page, session, run, what: str) -> list[dict]:
+    """Wait until the page shows ``run``'s plots, then: every plot's frame (title, canvas, legend) lies inside
+    the visible part of the Plots panel and of the window, the panel not scrolled; returns the plots."""
+    plots = wait_for(lambda: shown_plots(page, session, run), what=f"the plots of {what} drawn in the page")
+    outside = {f["title"]: (f["box"]["top"], f["box"]["bottom"]) for f in plots if not inside(f)}
+    assert not outside, (f"{what}: below the fold of the Plots panel ({plots[0]['scroller']}): {outside}; "
+                         f"canvases {[f['canvas'] for f in plots]}")
+    assert all(f["scrolled"] == 0 for f in plots), [f["scrolled"] for f in plots]
+    return plots
+
+
+def inside(g) -> bool:
+    """Whether a _GEOMETRY measurement's box lies inside the window and its scroll container's box (±1 px)."""
+    b, s, w = g["box"], g["scroller"], g["window"]
+    return (0 <= b["left"] and b["right"] <= w["width"] and 0 <= b["top"] and b["bottom"] <= w["height"]
+            and s is not None and s["left"] - 1 <= b["left"] and b["right"] <= s["right"] + 1
+            and s["top"] - 1 <= b["top"] and b["bottom"] <= s["bottom"] + 1)
+
+
+def test_every_plot_of_the_continuous_and_the_three_span_bridge_is_in_the_plots_panel_without_scrolling(lecture_tab):
+    """At 1400 × 900, on the paper's continuous bridge (2×15 m: the speed curve, C1, C2, B1 and the contact
+    plot) and on 3×15 m (C1, C2, C3, B1, B2 too), every plot — its title, canvas and legend — lies inside the
+    visible part of the Plots panel, nothing scrolled: the hogging plots and the contact plot included; the
+    canvases share the panel's height, none lower than explorer.panels.MIN_PLOT_PX. Projector mode (larger
+    text in the control panel) keeps them so."""
+    from explorer.panels import MIN_PLOT_PX, PROJECTOR_WIDTH_PX
+
+    page, session = lecture_tab
+    for layout, spans in (("2×15 m", (15.0, 15.0)), ("3×15 m", (15.0, 15.0, 15.0))):
+        if session.run_settings.spans != spans:
+            choose(page, "Span layout", layout)
+        run = wait_run(session, lambda s, spans=spans: s.spans == spans, f"the {layout} run")
+        plots = assert_every_plot_in_view(page, session, run, layout)
+        names = [f["title"].split(" ")[0] for f in plots[1:]]
+        assert names == [s.name for s in run.model.sections] + ["Contact"]
+        assert any("hogging" in f["title"] for f in plots)
+        assert min(f["canvas"] for f in plots) >= MIN_PLOT_PX, [f["canvas"] for f in plots]
+    page.get_by_role("checkbox", name="Projector mode").click()
+    try:
+        page.wait_for_function(f"() => ({_CONTROL_PANEL})().right - ({_CONTROL_PANEL})().left === {PROJECTOR_WIDTH_PX}")
+        assert_every_plot_in_view(page, session, run, "3×15 m in projector mode")
+    finally:
+        page.get_by_role("checkbox", name="Projector mode").click()
+        wait_for(lambda: session.panels.line_scale == 1.0, what="projector mode off")
+
+
 def test_in_projector_mode_home_view_frames_the_bridge_in_the_narrower_scene(lecture_tab):
     """Projector mode widens the docked control panel to 600 px, which narrows the scene; Home view
     (clicked in the page, after the camera was moved away) frames the bridge between the panels again."""
