@@ -199,7 +199,7 @@ def test_the_reference_is_sampled_at_the_same_time_or_front_axle_position_and_on
 
 def test_a_forged_x_axis_is_rejected_next_to_it_and_the_plots_stay(tab):
     """An x axis no option names (what a modified client could send) is rejected with a one-line message
-    in the Histories folder, next to the control; the dropdown shows the axis in force, the plots stay."""
+    in the Plot options folder, next to the control; the dropdown shows the axis in force, the plots stay."""
     import asyncio
 
     from viser import _messages
@@ -212,7 +212,7 @@ def test_a_forged_x_axis_is_rejected_next_to_it_and_the_plots_stay(tab):
     dispatch = gui._websock_interface._handle_incoming_message(session.client.client_id, message)
     asyncio.run_coroutine_threadsafe(dispatch, gui._event_loop).result(10)
     wait_for(lambda: p.plots_status.content.startswith("**Rejected**: x axis: unknown 'sideways'"),
-             what="the rejection in the Histories folder")
+             what="the rejection in the Plot options folder")
     wait_for(lambda: p.x_axis.value == "time", what="the dropdown set back to the axis in force")   # after the message
     assert "sideways" not in p.status.content and p.moment_plots == plots
     page.get_by_text("x axis: unknown 'sideways'").wait_for()

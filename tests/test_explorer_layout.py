@@ -257,3 +257,26 @@ def assert_framed_between_the_panels(page, session, run) -> None:
         wait_for(framed, what=f"the {run.model.length:g} m bridge framed between the panels")
     except AssertionError as error:
         raise AssertionError(f"{error}; last measured: {last[0]}") from None
+
+
+def test_the_fitted_height_shares_a_900_px_window_among_the_plots_and_keeps_a_least_height():
+    """explorer.panels.fitted_height (no browser): the plots' frames, legend lines, gaps and canvases add up to
+    at most the 900 px window; more plots or longer legends give lower canvases, never below MIN_PLOT_PX nor
+    above MAX_PLOT_PX; the legends wrap as chromium drew them (the 2-axle contact plot's on two lines, a
+    moment plot's on one, the speed curve's with its series)."""
+    from explorer import panels as pn
+
+    moment = ("C1 (sagging, x = 7.5 m): moment [kN·m]", ["t [s]", "total", "static", "now"])
+    contact = ("Contact force per axle [kN]", ["t [s]", "axle 1", "axle 2", "0 kN", "lift-off", "now"])
+    speed = ("Factor vs speed (every run shown)", ["v [km/h]", "15+15 m · 2-axle · B: SDAF1", "this run"])
+    assert [pn.legend_lines(p[1]) for p in (moment, contact, speed)] == [1, 2, 1]
+    assert pn.legend_lines([*speed[1][:2], "15 m · 2-axle · B: DAF", "15+15+15 m · 2-axle · B: SDAF1", "this run"]) == 3
+    heights = {}
+    for spans in (1, 2, 3, 4, 5):
+        plots = [speed, *[moment] * (2 * spans - 1), contact]
+        h = heights[spans] = pn.fitted_height(plots)
+        used = (pn.PANEL_HEAD_PX + pn.PANEL_FOOT_PX + (len(plots) - 1) * pn.PLOT_GAP_PX
+                + sum(pn.PLOT_FRAME_PX + pn.LEGEND_LINE_PX * pn.legend_lines(labels) + h for _, labels in plots))
+        assert pn.MIN_PLOT_PX <= h <= pn.MAX_PLOT_PX
+        assert used <= pn.FIT_WINDOW_PX or h == pn.MIN_PLOT_PX
+    assert heights[1] > heights[2] > heights[3] > pn.MIN_PLOT_PX == heights[4] == heights[5]
