@@ -295,18 +295,11 @@ def _series(labels: list[str], extra: tuple = (), x_label: str = "t [s]", refere
 _NOW_SCALE = {"now": up.Scale(range=(0.05, 1.0)), "x": up.Scale(time=False)}
 # a compact x axis (its tick values under short ticks: uPlot's default takes 50 px of a plot's height) and a
 # y axis wide enough for signed thousands ("−1,500"), whose minus sign a narrower one cuts off, with ticks
-# as close as 18 px (three or more values on the smallest plot)
+# as close as 18 px (two values or more on the lowest plot)
 _X_AXIS = up.Axis(size=X_AXIS_PX, gap=2, ticks={"size": 4})
 _AXES = (_X_AXIS, up.Axis(size=70, space=Y_TICK_SPACE_PX), up.Axis(scale="now", show=False))
 # the contact plot's lift-off band: the same trick as the marker, filled down to the plot's bottom
 _CONTACT_SCALES = {**_NOW_SCALE, "lift": up.Scale(range=(0.05, 1.0))}
-
-
-def _pinned_x(scales: dict, x: np.ndarray) -> dict:
-    """``scales`` with the x scale's range pinned to the plotted ``x`` values' first and last: viser keeps a
-    zoom over data updates and falls back to this range — an automatic x range was lost (null, then stuck at
-    0..1: a blank plot) when a plot's height and data changed in the same redraw."""
-    return {**scales, "x": up.Scale(time=False, range=(float(x[0]), float(x[-1])))}
 _CONTACT_AXES = (*_AXES, up.Axis(scale="lift", show=False))
 _SPEED_CURVE_AXES = (_X_AXIS, up.Axis(space=Y_TICK_SPACE_PX))
 # the speed curve's x axis: the speed slider's range, fixed (a point added never moves the others; an
@@ -315,10 +308,19 @@ _SPEED_CURVE_AXES = (_X_AXIS, up.Axis(space=Y_TICK_SPACE_PX))
 SPEED_CURVE_X = (0.0, ss.SPEED_KMH[1] + 10.0)
 
 
+def _pinned_x(scales: dict, x: np.ndarray) -> dict:
+    """``scales`` with the x scale's range pinned to the plotted ``x`` values' first and last: viser keeps a
+    zoom over data updates and falls back to this range — an automatic x range was lost (null, then stuck at
+    0..1: a blank plot) when a plot's height and data changed in the same redraw."""
+    return {**scales, "x": up.Scale(time=False, range=(float(x[0]), float(x[-1])))}
+
+
 def _fitting(plot) -> tuple[str, list[str]]:
     """``(title, series labels)`` of a plot: a uPlot handle or the arguments it is made with."""
     title, series = (plot["title"], plot["series"]) if isinstance(plot, dict) else (plot.title, plot.series)
     return title or "", [s.get("label", "") for s in series]
+
+
 _ZERO = up.Series(label="0 kN", stroke="#868e96", width=1.0, dash=(4.0, 4.0))
 _LIFT_OFF = up.Series(label="lift-off", scale="lift", stroke="rgba(224, 49, 49, 0.0)", width=0.0,
                       fill="rgba(224, 49, 49, 0.18)")
