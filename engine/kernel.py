@@ -435,6 +435,53 @@ def product(A, X, Y, p0, p1, accumulate):
 
 
 @njit(cache=True, fastmath=FAST_MATH)
+def product_pair(A, X1, Y1, X2, Y2, p0, p1):
+    """``Y1[:, p] = A @ X1[:, p]`` and ``Y2[:, p] = A @ X2[:, p]`` (:func:`product` twice, the same sums): for one
+    or a few profiles the two products run side by side, eight sums at a time — the deck's projections
+    under the axles (``A = ψ``, a few rows and one column per mode) are long sums, each a chain of
+    dependent multiply-adds, so twice as many chains take about the time of one product."""
+    n, k = A.shape
+    p0, p1 = uint64(p0), uint64(p1)
+    if p1 - p0 >= SMALL_BATCH:
+        product(A, X1, Y1, p0, p1, False)
+        product(A, X2, Y2, p0, p1, False)
+        return
+    for p in range(p0, p1):
+        i = 0
+        while i + 4 <= n:
+            a0 = a1 = a2 = a3 = b0 = b1 = b2 = b3 = 0.0
+            for j in range(k):
+                x, z = X1[j, p], X2[j, p]
+                a0 += A[i, j] * x
+                a1 += A[i + 1, j] * x
+                a2 += A[i + 2, j] * x
+                a3 += A[i + 3, j] * x
+                b0 += A[i, j] * z
+                b1 += A[i + 1, j] * z
+                b2 += A[i + 2, j] * z
+                b3 += A[i + 3, j] * z
+            Y1[i, p], Y1[i + 1, p], Y1[i + 2, p], Y1[i + 3, p] = a0, a1, a2, a3
+            Y2[i, p], Y2[i + 1, p], Y2[i + 2, p], Y2[i + 3, p] = b0, b1, b2, b3
+            i += 4
+        while i + 2 <= n:
+            a0 = a1 = b0 = b1 = 0.0
+            for j in range(k):
+                x, z = X1[j, p], X2[j, p]
+                a0 += A[i, j] * x
+                a1 += A[i + 1, j] * x
+                b0 += A[i, j] * z
+                b1 += A[i + 1, j] * z
+            Y1[i, p], Y1[i + 1, p], Y2[i, p], Y2[i + 1, p] = a0, a1, b0, b1
+            i += 2
+        if i < n:
+            a0 = b0 = 0.0
+            for j in range(k):
+                a0 += A[i, j] * X1[j, p]
+                b0 += A[i, j] * X2[j, p]
+            Y1[i, p], Y2[i, p] = a0, b0
+
+
+@njit(cache=True, fastmath=FAST_MATH)
 def coupled_step(p0, p1, t, coupled, scheme, deck, axles, path, heights, slopes, state, new_bridge, new_vehicle,
                  g, w):
     """The step t → t+1 of the module docstring for profiles ``p0 .. p1-1``, each with its contact set.
@@ -496,8 +543,7 @@ def coupled_step(p0, p1, t, coupled, scheme, deck, axles, path, heights, slopes,
                 zb[mode, p] = z
                 xs[mode, p] = d_inv * (m0 * u + m1 * v + m2 * a + damping * z)
         product(correction, loads, xs, p0, p1, True)       # correction = −w0 (ψ⁰ − ψ)ᵀ / D
-        product(psi, xs, proj_x, p0, p1, False)
-        product(psi, zb, proj_z, p0, p1, False)
+        product_pair(psi, xs, proj_x, zb, proj_z, p0, p1)
     else:
         for i in range(n_axles):
             for p in range(p0, p1):
@@ -574,8 +620,7 @@ def coupled_step(p0, p1, t, coupled, scheme, deck, axles, path, heights, slopes,
         return
     rate = proj_z                                            # reused: the deck's velocity under the tyres, ψᵀη̇
     if coupled:
-        product(psi, new_bridge[0], w_deck, p0, p1, False)
-        product(psi, new_bridge[1], rate, p0, p1, False)
+        product_pair(psi, new_bridge[0], w_deck, new_bridge[1], rate, p0, p1)
     else:
         for i in range(n_axles):
             for p in range(p0, p1):
