@@ -302,7 +302,7 @@ def step_geometry(x_next, scheme, deck, axles, g):
     Shapes ψ under the axles at the step's end ``x_next`` (m; ``psi0`` must hold those of the
     step's start), ``G = ψᵀD⁻¹ψ``, the residual flexibility ``R`` between axles,
     ``A = I + H(G + V) + K_t R``, ``B1 = I + K_t R``, their inverses, the load-position correction
-    ``−w0 (ψ⁰ − ψ)ᵀ/D`` and ``−D⁻¹ψᵀ`` (n_modes, n_axles), and ``H G P + K_t R P`` per axle (what the
+    ``−w0 (ψ⁰ − ψ)/D`` and ``−ψ/D`` (stored transposed: (n_axles, n_modes), a row per axle), and ``H G P + K_t R P`` per axle (what the
     static loads take from the tyre law through the deck).
     """
     P, kt, ct, h, dof, Q, Rv, V, _, _ = axles
@@ -314,8 +314,8 @@ def step_geometry(x_next, scheme, deck, axles, g):
     shapes_under_axles(x_next, deck, element, shape, psi)
     for i in range(n_axles):
         for mode in range(n_modes):
-            correction[mode, i] = -w0 * (psi0[i, mode] - psi[i, mode]) * inv_D[mode]
-            load_shape[mode, i] = -inv_D[mode] * psi[i, mode]
+            correction[i, mode] = -w0 * (psi0[i, mode] - psi[i, mode]) * inv_D[mode]
+            load_shape[i, mode] = -inv_D[mode] * psi[i, mode]
     _weighted_gram(psi, inv_D, pairs, G)
     for i in range(n_axles):
         for j in range(n_axles):
@@ -435,6 +435,30 @@ def product(A, X, Y, p0, p1, accumulate):
 
 
 @njit(cache=True, fastmath=FAST_MATH)
+def accumulate_transposed(AT, X, Y, p0, p1):
+    """``Y[:, p] += ATᵀ @ X[:, p]`` for profiles ``p0 .. p1-1`` (``AT`` (k, n), ``X`` (k, n_p), ``Y`` (n, n_p)): each
+    ``Y[m, p]`` gets ``AT[0, m] X[0, p]``, then ``AT[1, m] X[1, p]``, … in that order — the sums of
+    :func:`product` of ``AT``'s transpose — with the rows of ``AT`` contiguous, so that for one profile the
+    loop over ``m`` (the modes) vectorises."""
+    k, n = AT.shape
+    p0, p1 = uint64(p0), uint64(p1)
+    if p1 - p0 < SMALL_BATCH:
+        for p in range(p0, p1):
+            for j in range(k):
+                x = X[j, p]
+                row = AT[j]
+                for m in range(n):
+                    Y[m, p] += row[m] * x
+    else:
+        for m in range(n):
+            for j in range(k):
+                a = AT[j, m]
+                if a != 0.0:
+                    for p in range(p0, p1):
+                        Y[m, p] += a * X[j, p]
+
+
+@njit(cache=True, fastmath=FAST_MATH)
 def product_pair(A, X1, Y1, X2, Y2, p0, p1):
     """``Y1[:, p] = A @ X1[:, p]`` and ``Y2[:, p] = A @ X2[:, p]`` (:func:`product` twice, the same sums): for one
     or a few profiles the two products run side by side, eight sums at a time — the deck's projections
@@ -542,7 +566,7 @@ def coupled_step(p0, p1, t, coupled, scheme, deck, axles, path, heights, slopes,
                 z = c0 * u + c1 * v + c2 * a
                 zb[mode, p] = z
                 xs[mode, p] = d_inv * (m0 * u + m1 * v + m2 * a + damping * z)
-        product(correction, loads, xs, p0, p1, True)       # correction = −w0 (ψ⁰ − ψ)ᵀ / D
+        accumulate_transposed(correction, loads, xs, p0, p1)   # correction = −w0 (ψ⁰ − ψ) / D
         product_pair(psi, xs, proj_x, zb, proj_z, p0, p1)
     else:
         for i in range(n_axles):
@@ -596,7 +620,7 @@ def coupled_step(p0, p1, t, coupled, scheme, deck, axles, path, heights, slopes,
 
     # 4. θ-point displacements and the new states s ← L0 x + L1 s
     if coupled:
-        product(load_shape, F, xs, p0, p1, True)            # x_b = x_s − D⁻¹ Σ_i ψ_i F_i (load_shape = −D⁻¹ψᵀ)
+        accumulate_transposed(load_shape, F, xs, p0, p1)    # x_b = x_s − D⁻¹ Σ_i ψ_i F_i (load_shape = −ψ/D)
         for mode in range(n_modes):
             for p in range(p0, p1):
                 x, u, v, a = xs[mode, p], bridge[0, mode, p], bridge[1, mode, p], bridge[2, mode, p]
@@ -817,7 +841,7 @@ def geometry_buffers(n_axles: int, n_modes: int) -> Geometry:
     pairs = np.array([(i, j) for i in range(n_axles) for j in range(i, n_axles)], dtype=np.int64).reshape(-1, 2)
     return Geometry(np.full(n_axles, -1, dtype=np.int64), np.zeros((n_axles, 4)), np.zeros((n_axles, n_modes)),
                     np.zeros((n_axles, n_modes)), square(), square(), square(), square(), square(), square(),
-                    np.zeros((n_modes, n_axles)), np.zeros((n_modes, n_axles)), np.zeros(n_axles), pairs)
+                    np.zeros((n_axles, n_modes)), np.zeros((n_axles, n_modes)), np.zeros(n_axles), pairs)
 
 
 def step_buffers(n_axles: int, n_modes: int, n_v: int, n_p: int) -> Work:
