@@ -2,9 +2,11 @@
 
 numba compiles :mod:`engine.kernel` on first call and caches the machine code beside the sources
 (or in numba's user cache folder when that is read-only); later processes load it in a fraction
-of a second. :func:`warm_up` runs three tiny crossings that reach every compiled function (each has a single
-specialisation) so that no user-facing call pays for compilation. A failure to compile becomes
-:class:`KernelError`, one line.
+of a second. :func:`warm_up` runs tiny crossings that reach every compiled function (each has a single
+specialisation) so that no user-facing call pays for compilation — or, with ``scope="run"`` (``vbi run``),
+only those a crossing with full histories reaches: the first run after installing then does not also
+compile the sweeps' and studies' envelope and entry-map passes (their first use does, once). A failure to
+compile becomes :class:`KernelError`, one line.
 """
 
 from __future__ import annotations
@@ -16,8 +18,15 @@ class KernelError(RuntimeError):
     """The compiled kernel could not be built or loaded (the message is one line)."""
 
 
-def warm_up() -> float:
-    """Compile or load every kernel specialisation; returns the seconds it took."""
+SCOPES = ("all", "run")
+
+
+def warm_up(scope: str = "all") -> float:
+    """Compile or load every kernel specialisation (``scope="all"``), or those of a crossing with full
+    histories (``"run"``: the march, the histories' residual steps, the static passes); returns the seconds
+    it took."""
+    if scope not in SCOPES:
+        raise ValueError(f"warm_up: scope must be one of {SCOPES}, got {scope!r}")
     start = time.perf_counter()
     try:
         from numba.core.errors import NumbaError
@@ -39,9 +48,10 @@ def warm_up() -> float:
         # calls reach them all): histories with unilateral tyres, and the study's envelope with a
         # static correction (whose residual step keeps the extremes) and without one
         simulate(model, vehicle, 10.0, road, 0.5, integrator, 2, "unilateral")
-        for modes in (2, "all"):
-            moment_envelope(model, vehicle, 10.0, road, 0.5, integrator, modes)
         static_envelope(model, vehicle)
+        if scope == "all":
+            for modes in (2, "all"):
+                moment_envelope(model, vehicle, 10.0, road, 0.5, integrator, modes)
     except NumbaError as exc:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise KernelError(f"kernel: the compiled time-stepping kernel could not be built ({first})") from None

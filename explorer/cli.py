@@ -308,7 +308,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     scenario = _scenario(args) if event is None else None
     out = _check_out(args.out)
     rrd = _check_rrd(args.rrd)
-    warm_up()          # load the compiled kernel (compile it, the first time) before the job's clock starts
+    warm_up("run")     # load the compiled kernel (compile it, the first time) before the job's clock starts
     if event is not None:
         from engine.traffic import run_event
 

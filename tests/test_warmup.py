@@ -67,6 +67,55 @@ def test_warm_up_leaves_nothing_to_compile_for_the_user_paths():
     assert set(result["after_warm_up"].values()) == {1}, result["after_warm_up"]   # one specialisation each
 
 
+RUN_PATHS = """
+import dataclasses, json
+from numba.core.event import install_recorder
+from numba.core.registry import CPUDispatcher
+from engine import approach, kernel, march, reducers
+from engine.event_file import load_event, scenario_names
+from engine.presets import load_bridge, load_vehicle
+from engine.scenario import KMH, RoadSpec, Scenario, run_scenario
+from engine.traffic import run_event
+from engine.warmup import warm_up
+
+def loaded():   # compiled functions called from Python and their specialisations in this process
+    return {f"{m.__name__}.{name}": len(getattr(m, name).signatures) for m in (kernel, march, reducers, approach)
+            for name in dir(m) if isinstance(getattr(m, name), CPUDispatcher) and getattr(m, name).signatures}
+
+warm_up("run")
+after_warm_up = loaded()
+base = Scenario(bridge=load_bridge("continuous-2x15"), vehicle=load_vehicle("5-axle"), speed=80 * KMH,
+                road=RoadSpec(roughness="B", seed=2), approach=10.0)
+with install_recorder("numba:compile") as recorder:
+    for changes in ({}, {"contact": "unilateral"}, {"modes": "all"}, {"vehicle": load_vehicle("moving-force")},
+                    {"integrator": "newmark"}, {"road": RoadSpec(kind="bump", height=0.05, length=1.0)}):
+        run_scenario(dataclasses.replace(base, **changes), n_profiles=1)
+    for name in scenario_names():
+        run_event(load_event(name))
+compiled = [e.data["dispatcher"].py_func.__qualname__ for _, e in recorder.buffer if e.is_start]
+print(json.dumps({"after_warm_up": after_warm_up, "after_use": loaded(), "compiled": compiled}))
+"""
+
+
+def test_the_run_scope_of_warm_up_leaves_nothing_to_compile_for_a_run():
+    """``vbi run`` warms up only what a crossing with full histories reaches (``warm_up("run")``): after it, no
+    run of any kind (contact, modes, vehicle, integrator, road, the shipped several-vehicle events) compiles
+    anything."""
+    process = subprocess.run([sys.executable, "-c", RUN_PATHS], capture_output=True, text=True, cwd=ROOT,
+                             check=True)
+    result = json.loads(process.stdout.strip().splitlines()[-1])
+    assert result["compiled"] == [] and result["after_use"] == result["after_warm_up"]
+    assert "engine.kernel.advance" in result["after_warm_up"]
+    assert "engine.reducers._envelope_block" not in result["after_warm_up"]     # the sweeps' pass: not loaded
+
+
+def test_warm_up_refuses_an_unknown_scope():
+    from engine.warmup import warm_up
+
+    with pytest.raises(ValueError, match="scope"):
+        warm_up("everything")
+
+
 def test_a_compile_failure_is_one_line_and_exit_status_1(capsys, monkeypatch):
     import engine.simulate
 
@@ -88,7 +137,7 @@ def test_warm_up_runs_before_the_job(command, monkeypatch, capsys):
 
     calls = []
 
-    def record():
+    def record(scope="all"):
         calls.append("warm_up")
         raise engine.warmup.KernelError("kernel: test stop")
 
