@@ -44,6 +44,22 @@ def wait_for(condition, timeout: float = TIMEOUT, what: str = "condition"):
     return wait_until(condition, timeout=timeout, what=what)
 
 
+def scroll_into_view(locator, what: str) -> None:
+    """Scroll ``locator``'s element into view — again if the page replaced the element meanwhile (viser redraws
+    a plot's element when the server changes its options): synchronised on the element being attached and
+    scrolled into view, whatever the machine's speed."""
+    from playwright.sync_api import Error
+
+    def scrolled() -> bool:
+        try:
+            locator.scroll_into_view_if_needed(timeout=5_000)
+        except Error:                   # detached while scrolling: the locator finds the new element next time
+            return False
+        return True
+
+    wait_for(scrolled, what=f"{what} scrolled into view")
+
+
 def wait_stream_passes(session, n: int = 10) -> None:
     """Wait until the session's streaming loop has run ``n`` more times (time passes for the scene)."""
     start = session.stream_passes
@@ -553,7 +569,7 @@ def test_plots_show_the_current_time_as_a_vertical_cursor_with_room_for_signed_l
              what="the marker at the time shown")
     # the first history plot (the Speed curve above it has its own red mark, a circle)
     canvas = page.locator(".uplot", has_text="moment [kN·m]").first.locator("canvas")
-    canvas.scroll_into_view_if_needed()
+    scroll_into_view(canvas, "the first moment plot")
     shots = [None]
 
     def settled():
@@ -619,7 +635,7 @@ def test_a_click_on_an_axle_in_the_legend_hides_and_shows_its_force(tab):
     page, session = tab
     plot = page.locator(".uplot", has_text="Contact force per axle")
     canvas = plot.locator("canvas")
-    canvas.scroll_into_view_if_needed()
+    scroll_into_view(canvas, "the contact plot")
     red, green, blue = (int(SERIES_COLOURS[0][k:k + 2], 16) for k in (1, 3, 5))     # axle 1's colour
 
     def axle_1_pixels() -> int:

@@ -17,7 +17,7 @@ from explorer import scene as geo
 from explorer import session as ss
 from explorer.panels import history_start, plot_indices
 import test_explorer_browser as shared
-from test_explorer_browser import choose, expand_sweep, fill_sweep, readout, wait_for, wait_run
+from test_explorer_browser import choose, expand_sweep, fill_sweep, readout, scroll_into_view, wait_for, wait_run
 
 browser, app, tab = shared.browser, shared.app, shared.tab      # the module-scoped fixtures, one set for this module
 
@@ -134,7 +134,7 @@ def test_taller_plots_double_the_history_plots_height_and_a_plot_opens_large(tab
     page.get_by_label("Taller plots").uncheck()
     chart(page, "C1 (sagging", lambda c: c["height"] == before["height"])
     plot = page.locator(".uplot-container", has_text="C1 (sagging")
-    plot.scroll_into_view_if_needed()
+    scroll_into_view(plot, "the C1 plot")
     plot.hover()
     plot.locator("button").click()
     modal = page.locator(".mantine-Modal-body canvas").first
