@@ -22,6 +22,7 @@ from engine.scenario import ScenarioRun
 
 from . import scene as geo
 from . import session as ss
+from .scene_writes import set_array
 
 GHOST_COLOUR = (40, 110, 250)
 GHOST_OPACITY = 0.35
@@ -118,7 +119,7 @@ class GhostBeam:
         res = self.reference.run.result
         k = ss.step_index(res.time, t)
         if (k, scale) != (self.step, self.scale):
-            self.mesh.vertices = ghost_vertices(self.reference.run.model.x_nodes, res.deflection[0, k], scale)
+            set_array(self.mesh, "vertices", ghost_vertices(self.reference.run.model.x_nodes, res.deflection[0, k], scale))
             self.step, self.scale = k, scale
         return k
 

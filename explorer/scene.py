@@ -286,34 +286,76 @@ def truck_pose(vehicle: Vehicle, axle_x: np.ndarray, surface_z: np.ndarray, forc
     wheel_centre = np.stack([axle_x, zeros, centre_z], axis=1)
 
     # suspension attachment heights: hub + spring length + exaggerated stroke
+    layout = _truck_layout(vehicle)
     attach_z = centre_z + SUSPENSION_LENGTH
-    for i, axle in enumerate(vehicle.axles):
-        d = vehicle.axle_dof[i]
-        if axle.body is None or d < 0:
-            continue
-        body = vehicle.bodies[axle.body]
-        lever = body.x_cg - axle.offset
-        stroke = dofs[2 * axle.body] + lever * dofs[2 * axle.body + 1] - dofs[d]
-        attach_z[i] += scale.road * stroke
+    sprung, body, dof, lever = layout.sprung, layout.sprung_body, layout.sprung_dof, layout.lever
+    if len(sprung):
+        dofs = np.asarray(dofs, dtype=float)
+        stroke = dofs[2 * body] + lever * dofs[2 * body + 1] - dofs[dof]
+        attach_z[sprung] += scale.road * stroke
 
     sign = 1.0 if direction >= 0 else -1.0
     front_x = axle_x[0] + sign * vehicle.axles[0].offset
-    centres, pitches = [], []
+    n_bodies = len(layout.carried)
+    centres, pitches = np.zeros((n_bodies, 3)), np.zeros(n_bodies)
     attach = np.stack([axle_x, zeros, attach_z], axis=1)
-    for b, (front, rear) in enumerate(body_extents(vehicle)):
-        carried = [i for i, a in enumerate(vehicle.axles) if a.body == b]
+    for b, (carried, middle) in enumerate(zip(layout.carried, layout.middle)):
         xs, zs = axle_x[carried], attach_z[carried]
-        slope, intercept = np.polyfit(xs, zs, 1)       # rigid body through the attachment points
-        x_mid = front_x - sign * 0.5 * (front + rear)
+        slope, intercept = _line_fit(xs, zs)           # rigid body through the attachment points
+        x_mid = front_x - sign * middle
         z_floor = intercept + slope * x_mid
         pitch = float(np.arctan(slope))
-        centres.append([x_mid, 0.0, z_floor + BODY_HEIGHT / 2 * np.cos(pitch)])
-        pitches.append(pitch)
+        centres[b] = (x_mid, 0.0, z_floor + BODY_HEIGHT / 2 * np.cos(pitch))
+        pitches[b] = pitch
         attach[carried, 2] = intercept + slope * xs
     return TruckPose(contact=contact, wheel_centre=wheel_centre, wheel_squash=squash,
                      tyre_compression=compression, lost_contact=forces <= 0.0,
-                     body_centre=np.asarray(centres, dtype=float).reshape(-1, 3),
-                     body_pitch=np.asarray(pitches, dtype=float), attach=attach, forces=forces)
+                     body_centre=centres, body_pitch=pitches, attach=attach, forces=forces)
+
+
+@dataclass(frozen=True)
+class _TruckLayout:
+    """What :func:`truck_pose` needs of a vehicle, formed once (a frame is drawn some 300 times a second)."""
+
+    sprung: np.ndarray        # axles on a suspension (a body and a DOF of their own)
+    sprung_body: np.ndarray   # ... their body
+    sprung_dof: np.ndarray    # ... their DOF
+    lever: np.ndarray         # ... the body's centre of gravity ahead of them (m)
+    carried: tuple            # per body: the axles it rests on (index arrays)
+    middle: tuple             # per body: the middle of its box behind the front axle (m)
+
+
+_LAYOUTS: dict[int, tuple] = {}
+
+
+def _truck_layout(vehicle: Vehicle) -> _TruckLayout:
+    entry = _LAYOUTS.get(id(vehicle))
+    if entry is not None and entry[0] is vehicle:
+        return entry[1]
+    sprung = [i for i, axle in enumerate(vehicle.axles) if axle.body is not None and vehicle.axle_dof[i] >= 0]
+    layout = _TruckLayout(
+        sprung=np.array(sprung, dtype=int),
+        sprung_body=np.array([vehicle.axles[i].body for i in sprung], dtype=int),
+        sprung_dof=np.array([vehicle.axle_dof[i] for i in sprung], dtype=int),
+        lever=np.array([vehicle.bodies[vehicle.axles[i].body].x_cg - vehicle.axles[i].offset for i in sprung]),
+        carried=tuple(np.array([i for i, a in enumerate(vehicle.axles) if a.body == b], dtype=int)
+                      for b in range(len(vehicle.bodies))),
+        middle=tuple(0.5 * (front + rear) for front, rear in body_extents(vehicle)))
+    if len(_LAYOUTS) > 64:
+        _LAYOUTS.clear()
+    _LAYOUTS[id(vehicle)] = (vehicle, layout)       # the vehicle kept: its id is not reused meanwhile
+    return layout
+
+
+def _line_fit(x: np.ndarray, z: np.ndarray) -> tuple[float, float]:
+    """``(slope, intercept)`` of the least-squares line through the points (x, z), as ``np.polyfit(x, z, 1)``."""
+    if len(x) == 2:
+        slope = (z[1] - z[0]) / (x[1] - x[0])
+        return float(slope), float(z[0] - slope * x[0])
+    xm, zm = x.mean(), z.mean()
+    dx = x - xm
+    slope = float(dx @ (z - zm) / (dx @ dx))
+    return slope, float(zm - slope * xm)
 
 
 def pitch_quaternion(pitch: float) -> tuple[float, float, float, float]:
@@ -351,15 +393,15 @@ def spring_segments(pose: TruckPose, vehicle: Vehicle) -> np.ndarray:
     if not np.any(dyn):
         return np.zeros((0, 2, 3))
     hubs, attach, contact = pose.wheel_centre[dyn], pose.attach[dyn], pose.contact[dyn]
-    parts = []
-    for side in (1.0, -1.0):
-        low, high = hubs.copy(), attach.copy()
-        low[:, 1] = high[:, 1] = side * (TRACK / 2 - WHEEL_WIDTH)
-        low[:, 2] += 0.05
-        ground, top = contact.copy(), hubs.copy()
-        ground[:, 1] = top[:, 1] = side * (TRACK / 2 + WHEEL_WIDTH / 2 + 0.12)
-        parts += [zigzag(low, high), zigzag(ground, top, coils=4, radius=0.08)]
-    return np.concatenate(parts)
+    n = len(hubs)
+    low, high = np.concatenate([hubs, hubs]), np.concatenate([attach, attach])     # both sides at once
+    low[:, 1] = high[:, 1] = np.repeat([TRACK / 2 - WHEEL_WIDTH, -(TRACK / 2 - WHEEL_WIDTH)], n)
+    low[:, 2] += 0.05
+    ground, top = np.concatenate([contact, contact]), np.concatenate([hubs, hubs])
+    ground[:, 1] = top[:, 1] = np.repeat([TRACK / 2 + WHEEL_WIDTH / 2 + 0.12, -(TRACK / 2 + WHEEL_WIDTH / 2 + 0.12)], n)
+    suspension, tyre = zigzag(low, high), zigzag(ground, top, coils=4, radius=0.08)
+    a, b = len(suspension) // 2, len(tyre) // 2
+    return np.concatenate([suspension[:a], tyre[:b], suspension[a:], tyre[b:]])
 
 
 def arrow_segments(pose: TruckPose) -> tuple[np.ndarray, np.ndarray]:

@@ -11,6 +11,7 @@ import trimesh
 from engine.scenario import ScenarioRun
 
 from . import scene as geo
+from .scene_writes import set_array, set_position, set_value, set_wxyz
 
 DECK_COLOUR = (178, 176, 170)
 PIER_COLOUR = (128, 126, 122)
@@ -42,14 +43,6 @@ def shown_road_heights(run: ScenarioRun) -> np.ndarray:
     """The road heights (m, not exaggerated) at every cross-section of the road strips drawn."""
     x = np.concatenate(list(road_grids(run).values()))
     return np.interp(x, run.road.x, run.road.heights[0])
-
-
-def _set_if_changed(handle, name: str, value: np.ndarray) -> None:
-    """Assign the array ``value`` to ``handle``'s property ``name`` unless it holds equal values already (viser
-    checks too, but only after copying and casting it: most frames' colours are those of the frame before)."""
-    current = getattr(handle, name)
-    if not (current.shape == value.shape and np.array_equal(current, value)):
-        setattr(handle, name, value)
 
 
 class SceneView:
@@ -202,10 +195,10 @@ class SceneView:
         """Deflect the deck and its road strip to time step ``k``; returns the nodal deflections (m)."""
         run, scale, model = self.run, self.scale, self.run.model
         w = run.result.deflection[0, k]
-        self.deck.vertices = geo.deck_vertices(model.x_nodes, w, scale)
+        set_array(self.deck, "vertices", geo.deck_vertices(model.x_nodes, w, scale))
         x = self.grid["deck"]
-        self.roads["deck"].vertices = geo.strip_vertices(
-            x, geo.surface_height(x, run.road.x, run.road.heights[0], model.x_nodes, w, scale))
+        set_array(self.roads["deck"], "vertices", geo.strip_vertices(
+            x, geo.surface_height(x, run.road.x, run.road.heights[0], model.x_nodes, w, scale)))
         return w
 
     def frame_truck(self, pose: geo.TruckPose, vehicle, w: np.ndarray) -> None:
@@ -214,36 +207,35 @@ class SceneView:
         run, scale, model = self.run, self.scale, self.run.model
         for i, (left, right) in enumerate(self.wheels):
             axle = self.axle_rods[i]
-            axle.position = tuple(pose.wheel_centre[i])
-            axle.scale = (1.0, 1.0, float(pose.wheel_squash[i]))   # the tyre's true-scale compression
+            set_position(axle, pose.wheel_centre[i])
+            set_value(axle, "scale", (1.0, 1.0, float(pose.wheel_squash[i])))   # the tyre's true-scale compression
             if pose.lost_contact[i] != self.lost[i]:
                 colour = LOST_COLOUR if pose.lost_contact[i] else WHEEL_COLOUR
                 left.color = right.color = colour
         self.lost = pose.lost_contact.copy()
         for b, handle in enumerate(self.bodies):
-            handle.position = tuple(pose.body_centre[b])
-            handle.wxyz = geo.pitch_quaternion(pose.body_pitch[b])
+            set_position(handle, pose.body_centre[b])
+            set_wxyz(handle, geo.pitch_quaternion(pose.body_pitch[b]))
         for i, handle in self.blocks:
-            handle.position = (pose.wheel_centre[i][0], 0.0, pose.attach[i][2] + 0.4)
+            set_position(handle, (pose.wheel_centre[i][0], 0.0, pose.attach[i][2] + 0.4))
         springs = geo.spring_segments(pose, vehicle)
         if len(springs):
-            self.springs.points = springs
+            set_array(self.springs, "points", springs)
         segs, cols = geo.arrow_segments(pose)
-        self.arrows.points = segs
-        _set_if_changed(self.arrows, "colors", cols)
+        set_array(self.arrows, "points", segs)
+        set_array(self.arrows, "colors", cols)
         gaps = geo.gap_segments(pose)
         if len(gaps):
-            self.gaps.points = gaps
+            set_array(self.gaps, "points", gaps)
         if self.gaps.visible != bool(len(gaps)):
             self.gaps.visible = bool(len(gaps))
         if self.events:
             xs = np.array([e["x_start"] for e in self.events] + [e["x_end"] for e in self.events])
             marks, colours = geo.lift_off_marks(self.events, geo.surface_height(
                 xs, run.road.x, run.road.heights[0], model.x_nodes, w, scale))
-            self.lift_marks.points = marks
-            _set_if_changed(self.lift_marks, "colors", colours)
+            set_array(self.lift_marks, "points", marks)
+            set_array(self.lift_marks, "colors", colours)
         positions, texts = geo.arrow_labels(pose)
         for handle, position, text in zip(self.force_labels, positions, texts):
-            handle.position = tuple(position)
-            if handle.text != text:          # a text message only when the shown value changes
-                handle.text = text
+            set_position(handle, position)
+            set_value(handle, "text", text)      # a text message only when the shown value changes
