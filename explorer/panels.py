@@ -21,6 +21,7 @@ from .event_labels import axle_labels as event_axle_labels
 from .event_labels import name_events, start_time
 from . import scene as geo
 from . import session as ss
+from .scene_writes import set_plot_data
 
 MAX_PLOT_POINTS = 400
 SERIES_COLOURS = ("#d9480f", "#1c7ed6", "#2f9e44", "#ae3ec9", "#f08c00", "#0c8599", "#e8590c", "#5f3dc4")
@@ -577,9 +578,9 @@ class Panels:
         time_s = self._run.result.time[self._idx]
         mark = marker(time_s, t)
         for handle in self.moment_plots.values():
-            handle.data = (*handle.data[:-1], mark)
+            set_plot_data(handle, (*handle.data[:-1], mark))
         if self.contact_plot is not None:
-            self.contact_plot.data = (*self.contact_plot.data[:-1], mark)
+            set_plot_data(self.contact_plot, (*self.contact_plot.data[:-1], mark))
 
     def show_events(self, run: ScenarioRun) -> dict[str, dict]:
         """List ``run``'s losses of contact in the dropdown (the first :data:`MAX_EVENTS`); returns label → event."""

@@ -99,3 +99,17 @@ def set_array(handle, name: str, value: np.ndarray) -> bool:
     # the message gets its own copy, as viser's setter does: a later write mutates the stored array in place
     impl.api._queue_scene_message(_messages.SceneNodeUpdateMessage(impl.name, {name: stored.copy()}))
     return True
+
+
+def set_plot_data(handle, data: tuple) -> None:
+    """``handle.data = data`` for a uPlot panel (a tuple of float64 arrays, the x values first): viser's setter
+    casts a copy of every series first — for a marker moved 8 times a second, the whole history's arrays."""
+    impl = getattr(handle, "_impl", None)
+    if not FAST or impl is None or not hasattr(impl, "gui_api") or not hasattr(_messages, "GuiUpdateMessage"):
+        handle.data = data
+        return
+    if impl.removed:
+        raise RuntimeError(f"Cannot assign to a removed {type(handle).__name__}.")
+    data = tuple(np.asarray(series, dtype=np.float64) for series in data)
+    impl.props.data = data
+    impl.gui_api._websock_interface.queue_message(_messages.GuiUpdateMessage(impl.uuid, {"data": data}))
