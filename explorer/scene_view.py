@@ -1,6 +1,8 @@
 """The viser scene of one session: builds the nodes for a run and moves them frame by frame.
 
-Geometry comes from :mod:`explorer.scene` (pure functions); this module only owns handles.
+Geometry comes from :mod:`explorer.scene` (pure functions); this module only owns handles. What a frame
+moves is written through :mod:`explorer.scene_writes` (viser's messages without its setters' checks: a frame
+is drawn some 300 times a second with 30 tabs), what changes rarely (colours, visibility) through viser's setters.
 """
 
 from __future__ import annotations

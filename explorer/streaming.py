@@ -323,7 +323,8 @@ class Streamer:
 
     Measured with 30 in-process websocket clients (README, Explorer): with a thread per tab a swap took
     up to 0.6–1.7 s and each client received one or two updates a second; with this thread every swap
-    took at most 37 ms on the same busy machine, and every frame drawn reaches its client.
+    took at most 37 ms on the same busy machine, and every frame drawn reaches its client; with frames made
+    cheaper (:mod:`explorer.scene_writes`) 15–17.6 frames per second reach each of the 30 clients.
     """
 
     def __init__(self, frame_rate: float = FRAME_RATE, duty: float = DUTY, busy_duty: float = BUSY_DUTY) -> None:
