@@ -1,4 +1,4 @@
-"""The streaming of the tabs' :class:`~explorer.client_session.ClientSession`\ s: one thread for every
+"""The streaming of the tabs' sessions (:class:`~explorer.client_session.ClientSession`): one thread for every
 session of a server (:class:`Streamer`), the only writer of their scenes, each session at most
 :data:`FRAME_RATE` frames per second and all of them together within :data:`DUTY` of the wall time.
 
@@ -252,8 +252,8 @@ class StreamState:
 def stream_pass(session, state: StreamState, now: float) -> bool:
     """One pass of ``session``'s stream at ``now`` (:func:`time.perf_counter`): swap in a finished run
     (:func:`install`), apply a new vertical scale and what the controls asked of the plots, draw the frame of
-    the playback clock's time and, :data:`SLOW_RATE` times a second but at most every :data:`SLOW_EVERY`\ th
-    pass, the slow parts (:func:`show_computing`, :func:`_show_clock`: each resends its plots' data).
+    the playback clock's time and, :data:`SLOW_RATE` times a second but at most once every
+    :data:`SLOW_EVERY` passes, the slow parts (:func:`show_computing`, :func:`_show_clock`: each resends its plots' data).
     Returns False when the session is closed or its client has gone (nothing more to stream)."""
     wall_dt, state.last = now - state.last, now
     try:
