@@ -11,6 +11,7 @@ and :class:`~explorer.panels.Panels`'; the camera views are :func:`explorer.scen
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import threading
 import time
@@ -234,8 +235,8 @@ def show_background(panels, job) -> None:
         if panels.background_progress.value != value:
             panels.background_progress.value = value
     if panels.background_progress.visible != visible:
+        panels.background_cancel.visible = visible      # the button first: once the bar shows its state, both do
         panels.background_progress.visible = visible
-        panels.background_cancel.visible = visible
 
 
 @dataclasses.dataclass
@@ -257,45 +258,8 @@ def stream_pass(session, state: StreamState, now: float) -> bool:
     Returns False when the session is closed or its client has gone (nothing more to stream)."""
     wall_dt, state.last = now - state.last, now
     try:
-        with session.lock:
-            pending = session._pending        # stays pending until it is on screen (see settled)
-            scale_dirty, session._scale_dirty = session._scale_dirty, False
-            plot_changes = session._compare_wanted is not None or session._plots_dirty or session._aspect_dirty
-        try:
-            if pending is not None or scale_dirty or plot_changes:
-                with session.client.atomic():
-                    if pending is not None:
-                        install(session, *pending)
-                    if scale_dirty:
-                        session.view.set_scale(session._new_scale)
-                        if session.run is not None:
-                            show_road_warning(session)
-                    if plot_changes:
-                        apply_plot_changes(session, session.playback.t)
-        finally:
-            with session.lock:
-                if pending is not None and session._pending is pending:
-                    session._pending = None
-        if session.run is not None:
-            t = session.playback.advance(wall_dt)
-            k = ss.step_index(session.run.result.time, t)
-            key = (id(session.run), k, session.view.scale)
-            state.since_slow += 1
-            slow = now >= state.next_slow and state.since_slow >= SLOW_EVERY
-            if key != state.shown_key or slow or session.panels.follow.value:
-                with session.client.atomic():     # one message window for the whole pass
-                    if key != state.shown_key:
-                        session.last_pose = session.view.frame(k)
-                        if session.ghost is not None:         # compare mode: the reference at the same time
-                            session.ghost.frame(t, session.view.scale)
-                        state.shown_key = key
-                        session.frames.tick()
-                    if session.panels.follow.value:    # also while paused: the camera stays on the truck
-                        follow_camera(session.client.camera, session.last_pose)
-                    if slow:
-                        state.next_slow, state.since_slow = now + 1.0 / SLOW_RATE, 0
-                        show_computing(session, now)
-                        _show_clock(session, t, k)
+        with departed_writes_allowed(session.client):
+            _draw(session, state, now, wall_dt)
     except Exception as exc:  # a vanished client ends its stream; anything else is reported
         if session._closed or session.client.client_id not in session.client._viser_server.get_clients():
             return False
@@ -432,6 +396,61 @@ class Streamer:
                 self._rest_until = end + cost * (1.0 / duty - 1.0)
                 self._cond.notify_all()
             chosen = session = state = None     # nothing of it kept while waiting for the next one
+
+
+
+def departed_writes_allowed(client):
+    """A scope in which writes to ``client``'s scene after it has gone are expected: viser warns once per departed
+    client about a message queued on its closed connection, and a pass racing a tab's closing is no fault
+    (the stream ends after it). viser's own scope for such writes (its message buffer's
+    ``sanctioned_dead_writes``); no scope where this viser has none."""
+    connection = getattr(client, "_websock_connection", None)
+    buffer = connection.get_message_buffer() if hasattr(connection, "get_message_buffer") else None
+    scope = getattr(buffer, "sanctioned_dead_writes", None)
+    return scope() if scope is not None else contextlib.nullcontext()
+
+
+def _draw(session, state: StreamState, now: float, wall_dt: float) -> None:
+    """The work of :func:`stream_pass`."""
+    with session.lock:
+        pending = session._pending        # stays pending until it is on screen (see settled)
+        scale_dirty, session._scale_dirty = session._scale_dirty, False
+        plot_changes = session._compare_wanted is not None or session._plots_dirty or session._aspect_dirty
+    try:
+        if pending is not None or scale_dirty or plot_changes:
+            with session.client.atomic():
+                if pending is not None:
+                    install(session, *pending)
+                if scale_dirty:
+                    session.view.set_scale(session._new_scale)
+                    if session.run is not None:
+                        show_road_warning(session)
+                if plot_changes:
+                    apply_plot_changes(session, session.playback.t)
+    finally:
+        with session.lock:
+            if pending is not None and session._pending is pending:
+                session._pending = None
+    if session.run is not None:
+        t = session.playback.advance(wall_dt)
+        k = ss.step_index(session.run.result.time, t)
+        key = (id(session.run), k, session.view.scale)
+        state.since_slow += 1
+        slow = now >= state.next_slow and state.since_slow >= SLOW_EVERY
+        if key != state.shown_key or slow or session.panels.follow.value:
+            with session.client.atomic():     # one message window for the whole pass
+                if key != state.shown_key:
+                    session.last_pose = session.view.frame(k)
+                    if session.ghost is not None:         # compare mode: the reference at the same time
+                        session.ghost.frame(t, session.view.scale)
+                    state.shown_key = key
+                    session.frames.tick()
+                if session.panels.follow.value:    # also while paused: the camera stays on the truck
+                    follow_camera(session.client.camera, session.last_pose)
+                if slow:
+                    state.next_slow, state.since_slow = now + 1.0 / SLOW_RATE, 0
+                    show_computing(session, now)
+                    _show_clock(session, t, k)
 
 
 def _show_clock(session, t: float, k: int) -> None:

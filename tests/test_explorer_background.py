@@ -130,7 +130,9 @@ def test_another_session_is_served_and_a_new_change_supersedes_the_background_ru
     wait_until(lambda: a.settled() and a.run_settings.spans == (15.0, 15.0), what="A's new run on screen")
     assert job.state == "cancelled" and job.process.returncode == -signal.SIGKILL
     assert a.run_settings == a.settings == ss.Settings(vehicle="5-axle", speed_kmh=10.0)
-    assert not a.panels.background_progress.visible and a.simulator.runs_cancelled == 1
+    assert a.simulator.runs_cancelled == 1
+    # the streaming thread hides the bar in its next slow pass (the clock's, a few times a second)
+    wait_until(lambda: not a.panels.background_progress.visible, what="A's progress bar hidden")
 
     a.request(spans=HEAVY.spans)                      # again in the background, then the tab closes
     second = wait_until(lambda: a.simulator.background, what="A's second background run")

@@ -108,3 +108,38 @@ def test_one_thread_draws_every_session_and_a_closed_session_is_no_longer_drawn(
                what="five more passes of every other session")
     assert closed not in [s for s, _, _ in frames[after:]]
     assert not closed.streamer.sessions.count(closed)
+
+
+def test_a_pass_racing_a_closing_tab_warns_nothing_and_other_writes_still_would():
+    """A tab closes while the streaming thread draws it: the pass's writes to the closed connection are
+    expected (viser's sanctioned scope, :func:`explorer.streaming.departed_writes_allowed`) and warn nothing in
+    the server's terminal — a write to the same closed connection outside a pass still gets viser's warning."""
+    import time
+    import warnings
+
+    port = _free_port()
+    app = ExplorerApp(port=port)
+    stop = threading.Event()
+    client = threading.Thread(target=_drain, args=(f"ws://127.0.0.1:{port}", stop, [0]), daemon=True)
+    try:
+        client.start()
+        wait_until(lambda: len(app.sessions) == 1 and all(s.run is not None and s.settled() for s in app.sessions.values()),
+                   what="a session showing its first run")
+        session = next(iter(app.sessions.values()))
+        buffer = session.client._websock_connection.get_message_buffer()
+        stop.set()
+        client.join(timeout=10)
+        wait_until(lambda: buffer.done and session._closed, what="the tab's connection closed")
+        now = time.perf_counter()
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            assert streaming.stream_pass(session, streaming.StreamState(last=now, next_frame=now, next_slow=now),
+                                         now) is False        # the frame drawn; the stream of a closed session ends
+            drawn = list(caught)
+            session.view.frame(0)                             # the same writes outside a pass
+            outside = caught[len(drawn):]
+        assert not [w for w in drawn if "closed connection" in str(w.message)], [str(w.message) for w in drawn]
+        assert any("closed connection" in str(w.message) for w in outside)
+    finally:
+        stop.set()
+        app.stop()
