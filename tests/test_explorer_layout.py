@@ -213,6 +213,9 @@ def test_in_projector_mode_home_view_frames_the_bridge_in_the_narrower_scene(lec
     page.get_by_role("checkbox", name="Projector mode").click()
     page.wait_for_function(f"() => ({_CONTROL_PANEL})().right - ({_CONTROL_PANEL})().left === {PROJECTOR_WIDTH_PX}")
     try:
+        # the server has the narrower canvas and has framed it (the home view refitted): a camera message of
+        # the resize still in flight would otherwise carry the old home position back over the move below
+        assert_framed_between_the_panels(page, session, session.run)
         camera = session.client.camera
         camera.position, camera.look_at = (200.0, 300.0, 50.0), (200.0, 400.0, 0.0)   # looked elsewhere
         wait_for(lambda: not framed_between_the_panels(page, session, session.run)[0], what="the bridge out of view")
