@@ -14,6 +14,7 @@ import pytest
 from waiting import wait_until
 
 from explorer.app import ExplorerApp
+from explorer_clients import one_client
 from explorer.bench_explorer import _drain, _free_port
 from explorer.client_session import ClientSession
 
@@ -70,14 +71,7 @@ def test_a_burst_of_2000_slider_updates_ends_showing_its_last_value():
 
     from viser import _messages
 
-    port = _free_port()
-    app = ExplorerApp(port=port)
-    stop = threading.Event()
-    client = threading.Thread(target=_drain, args=(f"ws://127.0.0.1:{port}", stop, [0]), daemon=True)
-    try:
-        client.start()
-        session = wait_until(lambda: next(iter(app.sessions.values()), None), what="the session")
-        wait_until(lambda: session.run is not None, what="the first run")
+    with one_client() as (app, session, stop, client):
         gui = session.client.gui
         uuid = session.panels.speed._impl.uuid
 
@@ -98,10 +92,6 @@ def test_a_burst_of_2000_slider_updates_ends_showing_its_last_value():
             assert session.settings.speed_kmh == last, trial
             assert session.run_settings.speed_kmh == last and session.panels.speed.value == last, trial
             assert session.run.result.speed == pytest.approx(last / 3.6, rel=1e-12)
-    finally:
-        stop.set()
-        client.join(timeout=10)
-        app.stop()
 
 
 def test_moving_the_time_slider_pauses_playback_there():
@@ -111,13 +101,7 @@ def test_moving_the_time_slider_pauses_playback_there():
 
     from viser import _messages
 
-    port = _free_port()
-    app = ExplorerApp(port=port)
-    stop = threading.Event()
-    client = threading.Thread(target=_drain, args=(f"ws://127.0.0.1:{port}", stop, [0]), daemon=True)
-    try:
-        client.start()
-        session = wait_until(lambda: next(iter(app.sessions.values()), None), what="the session")
+    with one_client() as (app, session, stop, client):
         wait_until(lambda: session.run is not None and session.playback.playing, what="the crossing to play")
         gui = session.client.gui
         chosen = round(session.playback.duration / 3, 2)
@@ -129,10 +113,6 @@ def test_moving_the_time_slider_pauses_playback_there():
         wait_until(lambda: session.stream_passes > passes + 20, what="the stream to run on")
         assert session.playback.t == pytest.approx(chosen) and session.panels.time.value == pytest.approx(chosen)
         assert session.panels.play.label == "Play"
-    finally:
-        stop.set()
-        client.join(timeout=10)
-        app.stop()
 
 
 def test_the_panel_says_computing_while_a_run_is_computed(monkeypatch):
@@ -178,13 +158,7 @@ def test_a_rejection_is_shown_in_the_folder_of_the_control_that_caused_it():
 
     from viser import _messages
 
-    port = _free_port()
-    app = ExplorerApp(port=port)
-    stop = threading.Event()
-    client = threading.Thread(target=_drain, args=(f"ws://127.0.0.1:{port}", stop, [0]), daemon=True)
-    try:
-        client.start()
-        session = wait_until(lambda: next(iter(app.sessions.values()), None), what="the session")
+    with one_client() as (app, session, stop, client):
         wait_until(lambda: session.run is not None and session.settled(), what="the first run")
         gui, p = session.client.gui, session.panels
 
@@ -200,7 +174,3 @@ def test_a_rejection_is_shown_in_the_folder_of_the_control_that_caused_it():
         wait_until(lambda: p.playback_status.content.startswith("**Rejected**: Playback rate ×: expected a number"),
                    what="the Playback folder's message")
         assert p.status.content == "" and p.deck_scale.value == 1000 and p.rate.value == 1.0
-    finally:
-        stop.set()
-        client.join(timeout=10)
-        app.stop()

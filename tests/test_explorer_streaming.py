@@ -13,6 +13,7 @@ import pytest
 from waiting import wait_until
 
 from explorer import streaming
+from explorer_clients import one_client
 from explorer.app import ExplorerApp
 from explorer.bench_explorer import _drain, _free_port
 from explorer.scene_view import SceneView
@@ -117,15 +118,8 @@ def test_a_pass_racing_a_closing_tab_warns_nothing_and_other_writes_still_would(
     import time
     import warnings
 
-    port = _free_port()
-    app = ExplorerApp(port=port)
-    stop = threading.Event()
-    client = threading.Thread(target=_drain, args=(f"ws://127.0.0.1:{port}", stop, [0]), daemon=True)
-    try:
-        client.start()
-        wait_until(lambda: len(app.sessions) == 1 and all(s.run is not None and s.settled() for s in app.sessions.values()),
-                   what="a session showing its first run")
-        session = next(iter(app.sessions.values()))
+    with one_client() as (app, session, stop, client):
+        wait_until(session.settled, what="the session settled")
         buffer = session.client._websock_connection.get_message_buffer()
         stop.set()
         client.join(timeout=10)
@@ -140,6 +134,3 @@ def test_a_pass_racing_a_closing_tab_warns_nothing_and_other_writes_still_would(
             outside = caught[len(drawn):]
         assert not [w for w in drawn if "closed connection" in str(w.message)], [str(w.message) for w in drawn]
         assert any("closed connection" in str(w.message) for w in outside)
-    finally:
-        stop.set()
-        app.stop()
