@@ -16,7 +16,7 @@ from .integrators import Integrator, wilson
 from .march import check_contact, make_crossing
 from .modal import modal_basis
 from .road import RoadProfile
-from .simulate import RunResult, static_moment_history
+from .simulate import RunResult, StaticHistories
 from .vehicle import Vehicle
 
 MAX_CONTACT_TRIES = 12     # re-solves of one step while its contact set changes
@@ -152,8 +152,7 @@ def dense_march(model: BridgeModel, vehicle, c, road: RoadProfile, integrator: I
     result = RunResult(
         speed=float(c.speed), dt=float(integrator.dt), time=c.time, front_position=c.front, axle_positions=X,
         x_nodes=model.x_nodes, deflection=qb @ model.deflection_matrix.T, moments=qb @ model.moment_matrix.T,
-        static_moments=static_moment_history(model, vehicle, X), shears=qb @ model.shear_matrix.T,
-        static_shears=static_moment_history(model, vehicle, X, "shear"), contact_forces=F,
+        static_histories=StaticHistories(model, vehicle, X), shears=qb @ model.shear_matrix.T, contact_forces=F,
         static_loads=vehicle.static_loads,
         vehicle_displacements=U[:, :, :nv], vehicle_velocities=V[:, :, :nv], road_heights=system.r, in_contact=ON,
         compression=S, contact_model=contact, n_modes=model.n_free, unsettled_steps=unsettled,

@@ -28,6 +28,7 @@ With every mode kept they agree to round-off (``tests/test_solver_paths.py``). T
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -44,8 +45,8 @@ from .modal import modal_basis
 from .road import RoadProfile
 from .vehicle import Vehicle
 
-__all__ = ["RunResult", "Envelope", "simulate", "simulate_envelope", "moment_envelope",
-           "path_extent", "crossing_grid", "static_moment_history", "lift_off_intervals", "CONTACT_MODELS"]
+__all__ = ["RunResult", "Envelope", "simulate", "simulate_envelope", "moment_envelope", "path_extent",
+           "crossing_grid", "static_moment_history", "StaticHistories", "lift_off_intervals", "CONTACT_MODELS"]
 
 
 @dataclass
@@ -64,7 +65,7 @@ class RunResult:
     deflection : (n_p, n_t, n_nodes) nodal vertical displacement (m).
     moments : (n_p, n_t, n_nodes) nodal bending moment, total (N·m).
     static_moments : (n_t, n_nodes) nodal bending moment of the static axle loads at the same
-        positions (N·m).
+        positions (N·m); formed on first use (``static_histories``, a :class:`StaticHistories`).
     shears, static_shears : the same for the nodal shear force ``V = dM/dx`` (N;
         :attr:`engine.bridge.BridgeModel.shear_matrix` gives the sign).
     contact_forces : (n_p, n_t, n_axles) total tyre force ``P_i`` + dynamic (N); 0 while a wheel is
@@ -89,9 +90,8 @@ class RunResult:
     x_nodes: np.ndarray
     deflection: np.ndarray
     moments: np.ndarray
-    static_moments: np.ndarray
+    static_histories: "StaticHistories"
     shears: np.ndarray
-    static_shears: np.ndarray
     contact_forces: np.ndarray
     static_loads: np.ndarray
     vehicle_displacements: np.ndarray
@@ -103,6 +103,14 @@ class RunResult:
     n_modes: int = 0
     unsettled_steps: np.ndarray | None = None
     first_moving: int = 0
+
+    @property
+    def static_moments(self) -> np.ndarray:
+        return self.static_histories.moments
+
+    @property
+    def static_shears(self) -> np.ndarray:
+        return self.static_histories.shears
 
     @property
     def n_profiles(self) -> int:
@@ -127,6 +135,28 @@ def path_extent(bridge_length: float, vehicle: Vehicle, speed: float, approach: 
     non_negative("approach", approach)
     return (float(-approach - vehicle.length),
             float(bridge_length + vehicle.length + max(1.0, 2.0 * speed * dt)))
+
+
+class StaticHistories:
+    """The static response at every step of a run, formed when first read: ``moments`` (N·m) and ``shears``
+    (N), (n_t, n_nodes) each, of the static axle loads of ``vehicle`` at the axle positions ``X``
+    (n_t, n_axles) (:func:`static_moment_history`). A run whose static histories nobody reads (a factors-only
+    ``vbi run``) does not pay for them (about 0.7 ms of a crossing)."""
+
+    def __init__(self, model: BridgeModel, vehicle: Vehicle, X: np.ndarray) -> None:
+        self.model, self.vehicle, self.X = model, vehicle, X
+
+    @cached_property
+    def moments(self) -> np.ndarray:
+        return static_moment_history(self.model, self.vehicle, self.X)
+
+    @cached_property
+    def shears(self) -> np.ndarray:
+        return static_moment_history(self.model, self.vehicle, self.X, "shear")
+
+    def __getstate__(self) -> dict:
+        """Pickled formed (a background run's result crosses to the explorer without the model's tables)."""
+        return {"moments": self.moments, "shears": self.shears}
 
 
 def static_moment_history(model: BridgeModel, vehicle: Vehicle, X: np.ndarray, quantity: str = "moment") -> np.ndarray:
@@ -183,8 +213,7 @@ def simulate(model: BridgeModel, vehicle: Vehicle, speed: float, road: RoadProfi
     result = RunResult(
         speed=float(speed), dt=float(integrator.dt), time=c.time, front_position=c.front, axle_positions=c.X,
         x_nodes=model.x_nodes, deflection=h.deflection, moments=h.moments,
-        static_moments=static_moment_history(model, vehicle, c.X), shears=h.shears,
-        static_shears=static_moment_history(model, vehicle, c.X, "shear"), contact_forces=h.contact_forces,
+        static_histories=StaticHistories(model, vehicle, c.X), shears=h.shears, contact_forces=h.contact_forces,
         static_loads=vehicle.static_loads, vehicle_displacements=h.vehicle_displacements,
         vehicle_velocities=h.vehicle_velocities, road_heights=h.road_heights, in_contact=h.in_contact,
         compression=h.compression, contact_model=contact, n_modes=c.basis.n_modes, unsettled_steps=unsettled,

@@ -40,7 +40,7 @@ from .reducers import Histories
 from .road import RoadProfile
 from .scenario import (DEFAULT_CONTACT, DEFAULT_MODES, KMH, RoadSpec, _generated_road, check_step_length,
                        check_vehicle_resolved)
-from .simulate import Envelope, RunResult, check_finite_run, static_moment_history
+from .simulate import Envelope, RunResult, StaticHistories, check_finite_run, static_moment_history
 from .validation import non_negative, number, positive
 from .vehicle import Vehicle
 
@@ -390,8 +390,7 @@ def simulate_event(model: BridgeModel, event: Event, road: RoadProfile, integrat
     result = RunResult(
         speed=float(c.speed), dt=float(integrator.dt), time=c.time, front_position=c.front, axle_positions=c.X,
         x_nodes=model.x_nodes, deflection=h.deflection, moments=h.moments,
-        static_moments=static_moment_history(model, convoy, c.X), shears=h.shears,
-        static_shears=static_moment_history(model, convoy, c.X, "shear"), contact_forces=h.contact_forces,
+        static_histories=StaticHistories(model, convoy, c.X), shears=h.shears, contact_forces=h.contact_forces,
         static_loads=convoy.static_loads, vehicle_displacements=h.vehicle_displacements,
         vehicle_velocities=h.vehicle_velocities, road_heights=h.road_heights, in_contact=h.in_contact,
         compression=h.compression, contact_model=event.contact, n_modes=c.basis.n_modes, unsettled_steps=unsettled,

@@ -11,6 +11,8 @@ so w(L/2, t) = Σ q_n sin(nπ/2) and M(L/2, t) = EI w'' = −EI Σ (nπ/L)² q_n
 
 from __future__ import annotations
 
+import pickle
+
 import numpy as np
 import pytest
 
@@ -18,7 +20,7 @@ from engine import references
 from engine.bridge import Bridge, build_bridge_model
 from engine.integrators import newmark, wilson
 from engine.road import smooth_profile
-from engine.simulate import path_extent, simulate
+from engine.simulate import path_extent, simulate, static_moment_history
 from engine.vehicle import moving_force
 
 L, E, I, MU = 15.0, 35e9, 0.5273, 28125.0
@@ -116,6 +118,16 @@ def test_static_moments_follow_the_influence_line(model, v):
     # a moving force has no dynamics: the contact force is P throughout
     assert np.all(run.contact_forces == P)
     assert run.vehicle_displacements.shape[-1] == 0
+
+
+def test_static_histories_are_formed_when_first_read_and_travel_pickled_with_the_run(model):
+    run = _run(model, 20.0, wilson())
+    assert "shears" not in run.static_histories.__dict__       # not formed by the run itself
+    shears = run.static_shears
+    assert np.array_equal(shears, static_moment_history(model, moving_force(P), run.axle_positions, "shear"))
+    copy = pickle.loads(pickle.dumps(run))                     # a background run's result, without the model
+    assert not hasattr(copy.static_histories, "model")
+    assert np.array_equal(copy.static_moments, run.static_moments) and np.array_equal(copy.static_shears, shears)
 
 
 @pytest.mark.parametrize("v", [20.0, 40.0])
