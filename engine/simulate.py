@@ -141,7 +141,7 @@ class StaticHistories:
     """The static response at every step of a run, formed when first read: ``moments`` (N·m) and ``shears``
     (N), (n_t, n_nodes) each, of the static axle loads of ``vehicle`` at the axle positions ``X``
     (n_t, n_axles) (:func:`static_moment_history`). A run whose static histories nobody reads (a factors-only
-    ``vbi run``) does not pay for them (about 0.7 ms of a crossing)."""
+    ``vbi run``) does not pay for them (0.3–0.4 ms of a crossing)."""
 
     def __init__(self, model: BridgeModel, vehicle: Vehicle, X: np.ndarray) -> None:
         self.model, self.vehicle, self.X = model, vehicle, X
