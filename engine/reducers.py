@@ -196,6 +196,31 @@ class Histories:
         self.vehicle_velocities[:, rows] = out.vehicle_rate[:n].transpose(2, 0, 1)
 
 
+@njit(cache=True, nogil=True, _nrt=False)
+def history_extremes(values, first, high, low):
+    """``high``/``low`` (n_p, n_nodes) ← the largest / smallest of ``values`` (n_p, n_t, n_nodes) over the time
+    rows ``first ..``, and 0 as well when ``first > 0`` (the bridge at rest before it): ``values[:, first:]``'s
+    ``max(axis=1)``/``min(axis=1)`` (with 0), in one pass. No fast-math: NaN compares as IEEE says (it never
+    becomes an extreme; check the histories' finiteness separately)."""
+    n_p, n_t, n_nodes = values.shape
+    for p in range(n_p):
+        start = first
+        if first > 0:
+            for node in range(n_nodes):
+                high[p, node] = 0.0
+                low[p, node] = 0.0
+        else:
+            for node in range(n_nodes):
+                high[p, node] = values[p, 0, node]
+                low[p, node] = values[p, 0, node]
+            start = 1
+        for t in range(start, n_t):
+            for node in range(n_nodes):
+                v = values[p, t, node]
+                high[p, node] = max(high[p, node], v)
+                low[p, node] = min(low[p, node], v)
+
+
 class MomentEnvelope:
     """Reducer keeping, per profile and node, the largest and smallest total moment (N·m) over the
     crossing (the bridge at rest counts as 0), and optionally the smallest nodal displacement (m)

@@ -40,7 +40,7 @@ from .validation import non_negative, positive
 from .integrators import Integrator, wilson
 from .march import (CONTACT_MODELS, Crossing, check_contact, crossing_grid, make_crossing,  # noqa: F401 (re-exported)
                     march)
-from .reducers import Histories, MomentEnvelope
+from .reducers import Histories, MomentEnvelope, history_extremes
 from .modal import modal_basis
 from .road import RoadProfile
 from .vehicle import Vehicle
@@ -255,14 +255,13 @@ class Envelope:
         """Envelope of a :class:`RunResult` (the same moments as :func:`simulate_envelope`, and shear).
 
         Read only where the bridge moves (``run.first_moving`` on); the zeros of its rest before count."""
-        moving = slice(run.first_moving, None)
-        moments, shears, deflection = run.moments[:, moving], run.shears[:, moving], run.deflection[:, moving]
-        extremes = [moments.max(axis=1), moments.min(axis=1), deflection.min(axis=1), shears.max(axis=1),
-                    shears.min(axis=1)]
-        if run.first_moving > 0:                     # the bridge at rest: zero moments, shears and deflections
-            for extreme, keep in zip(extremes, (np.maximum, np.minimum, np.minimum, np.maximum, np.minimum)):
-                keep(extreme, 0.0, out=extreme)
-        moment_max, moment_min, deflection_min, shear_max, shear_min = extremes
+        shape = (run.n_profiles, len(run.x_nodes))
+        extremes = []
+        for values in (run.moments, run.shears, run.deflection):         # one compiled pass each
+            high, low = np.empty(shape), np.empty(shape)
+            history_extremes(values, int(run.first_moving), high, low)
+            extremes += [high, low]
+        moment_max, moment_min, shear_max, shear_min, _, deflection_min = extremes
         return cls(moment_max, moment_min, deflection_min, run.contact_forces.min(axis=1), shear_max, shear_min)
 
 

@@ -23,7 +23,7 @@ SCOPES = ("all", "run")
 
 def warm_up(scope: str = "all") -> float:
     """Compile or load every kernel specialisation (``scope="all"``), or those of a crossing with full
-    histories (``"run"``: the march, the histories' residual steps, the static passes); returns the seconds
+    histories (``"run"``: the march, the histories' residual steps and extremes, the static passes); returns the seconds
     it took."""
     if scope not in SCOPES:
         raise ValueError(f"warm_up: scope must be one of {SCOPES}, got {scope!r}")
@@ -37,7 +37,7 @@ def warm_up(scope: str = "all") -> float:
         from .factors import static_envelope
         from .integrators import wilson
         from .road import iso8608_profiles
-        from .simulate import moment_envelope, path_extent, simulate
+        from .simulate import Envelope, moment_envelope, path_extent, simulate
         from .vehicle import sprung_mass
 
         model = build_bridge_model(Bridge(spans=(2.0, 2.0), element_length=1.0, name="warm-up"))
@@ -47,7 +47,9 @@ def warm_up(scope: str = "all") -> float:
         # every kernel function has one specialisation (tests/test_warmup.py checks that these
         # calls reach them all): histories with unilateral tyres, and the study's envelope with a
         # static correction (whose residual step keeps the extremes) and without one
-        simulate(model, vehicle, 10.0, road, 0.5, integrator, 2, "unilateral")
+        run = simulate(model, vehicle, 10.0, road, 0.5, integrator, 2, "unilateral")
+        Envelope.from_run(run)
+        run.static_moments                               # the static histories are formed when first read
         static_envelope(model, vehicle)
         if scope == "all":
             for modes in (2, "all"):
