@@ -513,63 +513,119 @@ def build_bridge_model(bridge: Bridge, eigen_solver: str = "auto") -> BridgeMode
     on request: :meth:`BridgeModel.solve_modes`) or ``"auto"`` — dense up to
     :data:`engine.eigen.DENSE_DOF_LIMIT` free DOFs, sparse beyond (:mod:`engine.eigen`).
     """
-    if eigen_solver not in ("auto", "dense", "sparse"):
-        raise InputError(f"eigen_solver: must be auto, dense or sparse, got {eigen_solver!r}")
-    le = bridge.element_length
-    n_el_span = [int(round(s / le)) for s in bridge.spans]
-    n_el = sum(n_el_span)
-    n_nodes = n_el + 1
-    x_nodes = np.arange(n_nodes) * le
-    support_nodes = np.concatenate([[0], np.cumsum(n_el_span)]).astype(int)
+    assembly = _Assembly(bridge, eigen_solver)
+    return assembly.finish(*assembly.solve())
 
-    ke, me = _element_matrices(bridge.E, bridge.I, bridge.mass_per_length, le)
-    EI = bridge.element_stiffness()                                     # (n_el,) N·m², damage included
-    n_dof = 2 * n_nodes
-    dofs = 2 * np.arange(n_el)[:, None] + np.arange(4)                  # (n_el, 4) DOFs of each element
-    rows, cols = np.broadcast_arrays(dofs[:, :, None], dofs[:, None, :])
-    stiffness = ke[None] * (EI / (bridge.E * bridge.I))[:, None, None]
-    diagonal = np.zeros(n_dof)                                          # the supports' springs
-    if bridge.rotational_stiffness is not None:                          # rotational springs at the supports
-        diagonal[2 * support_nodes + 1] += bridge.rotational_stiffness
-    if bridge.support_stiffness is None:                                # pinned: no vertical movement
-        restrained = 2 * support_nodes
-    else:                                                               # vertical springs: the DOF stays free
-        diagonal[2 * support_nodes] += bridge.support_stiffness
-        restrained = np.zeros(0, dtype=int)
-    free_mask = np.ones(n_dof, dtype=bool)
-    free_mask[restrained] = False
-    free = np.flatnonzero(free_mask)
-    sparse = eigen_solver == "sparse" or (eigen_solver == "auto" and len(free) > eigen.DENSE_DOF_LIMIT)
-    if sparse:
-        K = _sparse_assembly(rows, cols, stiffness, diagonal, n_dof)[free][:, free]
-        M = _sparse_assembly(rows, cols, np.broadcast_to(me, stiffness.shape), np.zeros(n_dof), n_dof)[free][:, free]
-        omega, modes = eigen.sparse_modes(K, M, min(eigen.INITIAL_SPARSE_MODES, len(free) - 1))
-    else:
-        K = np.zeros((n_dof, n_dof))
-        M = np.zeros((n_dof, n_dof))
-        np.add.at(K, (rows, cols), stiffness)
-        np.add.at(M, (rows, cols), me)
-        K[np.arange(n_dof), np.arange(n_dof)] += diagonal
-        K = K[np.ix_(free, free)]
-        M = M[np.ix_(free, free)]
-        omega, modes = eigen.dense_modes(K, M)
-    zeta = bridge.damping_ratio
-    if len(omega) >= 2:
-        w1, w2 = omega[0], omega[1]
-    else:  # pragma: no cover - a single element still has 2 free rotations
-        w1 = w2 = omega[0]
-    alpha = 2 * zeta * w1 * w2 / (w1 + w2)
-    beta = 2 * zeta / (w1 + w2)
-    C = alpha * M + beta * K
 
-    moment_matrix = _moment_matrix(n_nodes, le, EI, free, sparse)
-    model = BridgeModel(
-        bridge=bridge, x_nodes=x_nodes, free_dofs=free, support_nodes=support_nodes,
-        M=M, K=K, C=C, omega=omega, modes=modes, alpha=alpha, beta=beta,
-        moment_matrix=moment_matrix,
-    )
-    model.sections = reference_sections(bridge, x_nodes, support_nodes)
-    return model
+def start_bridge_model(bridge: Bridge, eigen_solver: str = "auto") -> "PendingModel":
+    """:func:`build_bridge_model` begun: the matrices are assembled here and a dense model's eigenproblem
+    is solved in a background thread (LAPACK, without the interpreter lock), so that the caller can do
+    other work meanwhile — a crossing generates its road. :meth:`PendingModel.result` returns the same
+    model as :func:`build_bridge_model`."""
+    return PendingModel(_Assembly(bridge, eigen_solver))
+
+
+class PendingModel:
+    """A bridge model whose modes are being solved (:func:`start_bridge_model`)."""
+
+    def __init__(self, assembly: "_Assembly") -> None:
+        self._assembly = assembly
+        self._modes = None if assembly.sparse else _solver_thread().submit(assembly.solve)
+
+    def result(self) -> BridgeModel:
+        """The :class:`BridgeModel`, once its eigenproblem is solved (its errors are raised here)."""
+        solved = self._assembly.solve() if self._modes is None else self._modes.result()
+        return self._assembly.finish(*solved)
+
+
+_SOLVER: dict[int, object] = {}
+
+
+def _solver_thread():
+    """The process's one background thread for eigenproblems, started on first use (and anew in a forked
+    child, which does not inherit its parent's threads)."""
+    import os
+
+    pid = os.getpid()
+    if pid not in _SOLVER:
+        from concurrent.futures import ThreadPoolExecutor
+
+        _SOLVER.clear()
+        _SOLVER[pid] = ThreadPoolExecutor(max_workers=1, thread_name_prefix="vbi-modes")
+    return _SOLVER[pid]
+
+
+class _Assembly:
+    """The assembled matrices of a bridge, before its modes are solved (:func:`build_bridge_model`)."""
+
+    def __init__(self, bridge: Bridge, eigen_solver: str) -> None:
+        if eigen_solver not in ("auto", "dense", "sparse"):
+            raise InputError(f"eigen_solver: must be auto, dense or sparse, got {eigen_solver!r}")
+        self.bridge = bridge
+        le = bridge.element_length
+        n_el_span = [int(round(s / le)) for s in bridge.spans]
+        n_el = sum(n_el_span)
+        n_nodes = n_el + 1
+        self.x_nodes = np.arange(n_nodes) * le
+        self.support_nodes = support_nodes = np.concatenate([[0], np.cumsum(n_el_span)]).astype(int)
+
+        ke, me = _element_matrices(bridge.E, bridge.I, bridge.mass_per_length, le)
+        self.EI = EI = bridge.element_stiffness()                           # (n_el,) N·m², damage included
+        n_dof = 2 * n_nodes
+        dofs = 2 * np.arange(n_el)[:, None] + np.arange(4)                  # (n_el, 4) DOFs of each element
+        rows, cols = np.broadcast_arrays(dofs[:, :, None], dofs[:, None, :])
+        stiffness = ke[None] * (EI / (bridge.E * bridge.I))[:, None, None]
+        diagonal = np.zeros(n_dof)                                          # the supports' springs
+        if bridge.rotational_stiffness is not None:                          # rotational springs at the supports
+            diagonal[2 * support_nodes + 1] += bridge.rotational_stiffness
+        if bridge.support_stiffness is None:                                # pinned: no vertical movement
+            restrained = 2 * support_nodes
+        else:                                                               # vertical springs: the DOF stays free
+            diagonal[2 * support_nodes] += bridge.support_stiffness
+            restrained = np.zeros(0, dtype=int)
+        free_mask = np.ones(n_dof, dtype=bool)
+        free_mask[restrained] = False
+        self.free = free = np.flatnonzero(free_mask)
+        self.sparse = eigen_solver == "sparse" or (eigen_solver == "auto" and len(free) > eigen.DENSE_DOF_LIMIT)
+        if self.sparse:
+            self.K = _sparse_assembly(rows, cols, stiffness, diagonal, n_dof)[free][:, free]
+            self.M = _sparse_assembly(rows, cols, np.broadcast_to(me, stiffness.shape), np.zeros(n_dof),
+                                      n_dof)[free][:, free]
+        else:
+            K = np.zeros((n_dof, n_dof))
+            M = np.zeros((n_dof, n_dof))
+            np.add.at(K, (rows, cols), stiffness)
+            np.add.at(M, (rows, cols), me)
+            K[np.arange(n_dof), np.arange(n_dof)] += diagonal
+            self.K = K[np.ix_(free, free)]
+            self.M = M[np.ix_(free, free)]
+
+    def solve(self) -> tuple[np.ndarray, np.ndarray]:
+        """The modes (:mod:`engine.eigen`): ``(omega, modes)``."""
+        if self.sparse:
+            return eigen.sparse_modes(self.K, self.M, min(eigen.INITIAL_SPARSE_MODES, len(self.free) - 1))
+        return eigen.dense_modes(self.K, self.M)
+
+    def finish(self, omega: np.ndarray, modes: np.ndarray) -> BridgeModel:
+        """The model with its modes, Rayleigh damping and moment operator."""
+        bridge, M, K = self.bridge, self.M, self.K
+        zeta = bridge.damping_ratio
+        if len(omega) >= 2:
+            w1, w2 = omega[0], omega[1]
+        else:  # pragma: no cover - a single element still has 2 free rotations
+            w1 = w2 = omega[0]
+        alpha = 2 * zeta * w1 * w2 / (w1 + w2)
+        beta = 2 * zeta / (w1 + w2)
+        C = alpha * M + beta * K
+        n_nodes = len(self.x_nodes)
+        moment_matrix = _moment_matrix(n_nodes, bridge.element_length, self.EI, self.free, self.sparse)
+        model = BridgeModel(
+            bridge=bridge, x_nodes=self.x_nodes, free_dofs=self.free, support_nodes=self.support_nodes,
+            M=M, K=K, C=C, omega=omega, modes=modes, alpha=alpha, beta=beta,
+            moment_matrix=moment_matrix,
+        )
+        model.sections = reference_sections(bridge, self.x_nodes, self.support_nodes)
+        return model
 
 
 def _sparse_assembly(rows, cols, element_blocks, diagonal, n_dof: int):

@@ -1,7 +1,9 @@
 """The bridge's generalised eigenproblem ``K φ = ω² M φ``, dense or sparse.
 
 * **dense** (small models, every preset and every explorer layout): all ``n_free`` modes by
-  LAPACK's divide and conquer (``scipy.linalg.eigh``, driver ``gvd``);
+  LAPACK's divide and conquer (``dsygvd``, the routine of ``scipy.linalg.eigh``'s driver ``gvd``, called
+  through ``scipy.linalg.cython_lapack`` with the interpreter lock released, so that a crossing can
+  generate its road while its bridge's modes are solved: :func:`engine.bridge.start_bridge_model`);
 * **sparse** (long bridges, more than :data:`DENSE_DOF_LIMIT` free DOFs): only the lowest modes,
   by shift-invert Lanczos about ω² = 0 (ARPACK through ``scipy.sparse.linalg.eigsh``, one sparse LU of
   ``K``), with a fixed starting vector so that a model always gets the same modes; the number of modes
@@ -14,8 +16,12 @@ Both return the circular frequencies ``ω`` (rad/s) ascending and the mass-norma
 
 from __future__ import annotations
 
+import ctypes
+import functools
+
 import numpy as np
 import scipy.linalg
+import scipy.linalg.cython_lapack
 import scipy.linalg.lapack
 import scipy.sparse
 import scipy.sparse.linalg
@@ -26,13 +32,43 @@ DENSE_FRACTION = 0.25       # a sparse model asked for more than this share of i
 
 
 def dense_modes(K: np.ndarray, M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Every mode of ``K`` (N/m), ``M`` (kg), dense arrays: ``(omega (n,) rad/s, modes (n, n))``."""
-    # divide and conquer, all modes: LAPACK's dsygvd as scipy.linalg.eigh(K, M, driver="gvd") calls it (the
-    # same numbers), without its argument checks and look-ups (0.07 ms of a 1.2 ms solve at 119 DOF)
-    omega2, modes, info = scipy.linalg.lapack.dsygvd(K, M, itype=1, jobz="V", uplo="L")
-    if info != 0:
-        raise np.linalg.LinAlgError(f"eigenproblem: LAPACK dsygvd failed (info {info})")
-    return np.sqrt(np.maximum(omega2, 0.0)), np.ascontiguousarray(modes)
+    """Every mode of ``K`` (N/m), ``M`` (kg), dense arrays: ``(omega (n,) rad/s, modes (n, n))``.
+
+    LAPACK's ``dsygvd`` with the workspace sizes scipy's wrapper gives it, so the same numbers as
+    ``scipy.linalg.eigh(K, M, driver="gvd")``; called by ``ctypes``, which releases the interpreter lock
+    while it runs (the wrapper holds it)."""
+    n = K.shape[0]
+    a = np.array(K, dtype=float, order="F")                 # overwritten by the modes
+    b = np.array(M, dtype=float, order="F")                 # overwritten by M's Cholesky factor
+    omega2 = np.empty(n)
+    lwork, liwork = 1 + 6 * n + 2 * n * n, 5 * n + 3
+    work, iwork = np.empty(lwork), np.empty(liwork, dtype=np.intc)
+    info = ctypes.c_int(0)
+    size = ctypes.byref(ctypes.c_int(n))
+    _dsygvd()(ctypes.byref(ctypes.c_int(1)), b"V", b"L", size, _doubles(a), size, _doubles(b), size, _doubles(omega2),
+              _doubles(work), ctypes.byref(ctypes.c_int(lwork)), iwork.ctypes.data_as(ctypes.POINTER(ctypes.c_int)),
+              ctypes.byref(ctypes.c_int(liwork)), ctypes.byref(info))
+    if info.value != 0:
+        raise np.linalg.LinAlgError(f"eigenproblem: LAPACK dsygvd failed (info {info.value})")
+    return np.sqrt(np.maximum(omega2, 0.0)), np.ascontiguousarray(a)
+
+
+def _doubles(array: np.ndarray):
+    return array.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
+
+
+@functools.cache
+def _dsygvd():
+    """scipy's ``dsygvd`` (``scipy.linalg.cython_lapack``) as a ``ctypes`` function."""
+    get_name = ctypes.pythonapi.PyCapsule_GetName
+    get_name.restype, get_name.argtypes = ctypes.c_char_p, [ctypes.py_object]
+    get_pointer = ctypes.pythonapi.PyCapsule_GetPointer
+    get_pointer.restype, get_pointer.argtypes = ctypes.c_void_p, [ctypes.py_object, ctypes.c_char_p]
+    capsule = scipy.linalg.cython_lapack.__pyx_capi__["dsygvd"]
+    integer, double = ctypes.POINTER(ctypes.c_int), ctypes.POINTER(ctypes.c_double)
+    signature = ctypes.CFUNCTYPE(None, integer, ctypes.c_char_p, ctypes.c_char_p, integer, double, integer, double,
+                                 integer, double, double, integer, integer, integer, integer)
+    return signature(get_pointer(capsule, get_name(capsule)))
 
 
 def sparse_modes(K, M, n_modes: int) -> tuple[np.ndarray, np.ndarray]:

@@ -13,7 +13,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from .bridge import Bridge, BridgeModel, build_bridge_model
+from .bridge import Bridge, BridgeModel, start_bridge_model
 from .errors import InputError
 from .validation import non_negative, number, positive
 from .factors import Factors, StaticEnvelope, amplification_factors, static_envelope
@@ -152,8 +152,9 @@ def check_vehicle_resolved(vehicle: Vehicle, dt: float) -> None:
                          f"{limit:.3g} Hz that a time step of {dt:g} s resolves (use a smaller dt, or check its stiffnesses)")
 
 
-def build_road(scenario: Scenario, model: BridgeModel, n_profiles: int = 1, first_index: int = 0) -> RoadProfile:
-    """Road profiles covering the vehicle's whole path (m, upward positive)."""
+def build_road(scenario: Scenario, model: BridgeModel | Bridge, n_profiles: int = 1, first_index: int = 0) -> RoadProfile:
+    """Road profiles covering the vehicle's whole path (m, upward positive); of ``model`` (the bridge or its
+    model) only the length is read."""
     x_start, x_end = path_extent(model.length, scenario.vehicle, scenario.top_speed, scenario.approach, scenario.dt)
     spec = scenario.road
     if spec.kind == "file":
@@ -205,9 +206,10 @@ def run_scenario(scenario: Scenario, n_profiles: int = 1, histories: bool = True
     if reuse:
         model = shared_model(scenario.bridge)
         road = _cached_road(scenario, n_profiles, first_profile)
-    else:
-        model = build_bridge_model(scenario.bridge)
-        road = build_road(scenario, model, n_profiles, first_index=first_profile)
+    else:                   # the road is generated while the bridge's modes are solved in the background
+        pending = start_bridge_model(scenario.bridge)
+        road = build_road(scenario, scenario.bridge, n_profiles, first_index=first_profile)
+        model = pending.result()
     integrator = scenario.make_integrator()
     if histories:
         result = simulate(model, scenario.vehicle, scenario.speed, road, scenario.approach, integrator,

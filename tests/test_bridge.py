@@ -7,12 +7,15 @@ Units SI; a downward unit load gives negative deflection; moments sagging positi
 from __future__ import annotations
 
 import re
+import threading
 
 import numpy as np
 import pytest
+import scipy.linalg
 from scipy.optimize import brentq
 
-from engine.bridge import Bridge, build_bridge_model
+from engine import eigen
+from engine.bridge import Bridge, build_bridge_model, start_bridge_model
 from engine.errors import InputError
 from engine.presets import load_bridge
 
@@ -103,6 +106,59 @@ def test_three_equal_spans_share_first_frequency(single):
     f3 = build_bridge_model(load_bridge("continuous-3x15")).frequencies_hz
     assert f3[0] == pytest.approx(single.frequencies_hz[0], rel=1e-9)
     assert abs(f3[0] / _f_ss(1) - 1) < 1e-3
+
+
+def test_dense_modes_are_scipys_divide_and_conquer_modes_exactly(double):
+    omega, modes = eigen.dense_modes(double.K, double.M)
+    omega2, reference = scipy.linalg.eigh(double.K, double.M, driver="gvd")
+    assert np.array_equal(omega, np.sqrt(omega2)) and np.array_equal(modes, reference)
+
+
+def test_a_started_model_solves_its_modes_beside_the_caller_and_is_the_built_model(monkeypatch):
+    """``start_bridge_model`` returns before the modes are solved (a crossing makes its road meanwhile):
+    the solve here waits until the caller has gone on, so a solve in the caller's thread fails."""
+    bridge = load_bridge("continuous-2x15")
+    caller_went_on, solved_in = threading.Event(), []
+    dense_modes = eigen.dense_modes
+
+    def solve(K, M):
+        solved_in.append(threading.current_thread())
+        assert caller_went_on.wait(60), "the caller waited for the modes"
+        return dense_modes(K, M)
+
+    monkeypatch.setattr(eigen, "dense_modes", solve)
+    pending = start_bridge_model(bridge)
+    caller_went_on.set()
+    model = pending.result()
+    monkeypatch.undo()
+    assert solved_in and solved_in[0] is not threading.current_thread()
+    built = build_bridge_model(bridge)
+    for name in ("x_nodes", "free_dofs", "K", "M", "C", "omega", "modes", "moment_matrix"):
+        assert np.array_equal(getattr(model, name), getattr(built, name)), name
+    assert (model.alpha, model.beta, model.sections) == (built.alpha, built.beta, built.sections)
+
+
+def _omega_in_child(bridge, queue):
+    queue.put(start_bridge_model(bridge).result().omega)
+
+
+def test_a_forked_process_starts_its_own_solver_thread():
+    """A child forked after the parent has solved in the background does not inherit that thread; its
+    own solve must not wait on it forever (``queue.get`` fails after 60 s instead)."""
+    import multiprocessing
+
+    bridge = load_bridge("simply-supported-15")
+    parent = start_bridge_model(bridge).result().omega
+    context = multiprocessing.get_context("fork")
+    queue = context.Queue()
+    child = context.Process(target=_omega_in_child, args=(bridge, queue))
+    child.start()
+    try:
+        assert np.array_equal(queue.get(timeout=60), parent)
+    finally:
+        child.join(5)
+        if child.is_alive():
+            child.terminate()
 
 
 # ---------------------------------------------------------------------------
