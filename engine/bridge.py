@@ -407,14 +407,7 @@ class BridgeModel:
         """``K⁻¹`` (m/N) on the free DOFs (Cholesky-based; a banded Cholesky factor for a sparse model)."""
         if self.sparse:
             return self.static_solve(np.eye(self.n_free), overwrite=True)
-        # Cholesky factor and solve by LAPACK's dpotrf/dpotrs as scipy.linalg.cho_factor/cho_solve call them
-        # (the same numbers), without their argument checks
-        factor, info = scipy.linalg.lapack.dpotrf(self.K, lower=False, clean=False)
-        if info == 0:
-            inverse, info = scipy.linalg.lapack.dpotrs(factor, np.eye(self.n_free), lower=False)
-        if info != 0:
-            raise np.linalg.LinAlgError(f"static flexibility: K is not positive definite (LAPACK info {info})")
-        return inverse
+        return _dense_flexibility(self.K)
 
     @cached_property
     def moment_flexibility(self) -> np.ndarray:
@@ -533,9 +526,14 @@ class PendingModel:
         self._modes = None if assembly.sparse else _solver_thread().submit(assembly.solve)
 
     def result(self) -> BridgeModel:
-        """The :class:`BridgeModel`, once its eigenproblem is solved (its errors are raised here)."""
-        solved = self._assembly.solve() if self._modes is None else self._modes.result()
-        return self._assembly.finish(*solved)
+        """The :class:`BridgeModel`, once its eigenproblem is solved (its errors are raised here); a dense
+        model's ``K⁻¹`` (:attr:`BridgeModel.static_flexibility`) is formed here meanwhile."""
+        if self._modes is None:
+            return self._assembly.finish(*self._assembly.solve())
+        flexibility = _dense_flexibility(self._assembly.K)          # beside the solve: every crossing needs it
+        model = self._assembly.finish(*self._modes.result())
+        model.__dict__["static_flexibility"] = flexibility           # the cached property's value, as it forms it
+        return model
 
 
 _SOLVER: dict[int, object] = {}
@@ -553,6 +551,17 @@ def _solver_thread():
         _SOLVER.clear()
         _SOLVER[pid] = ThreadPoolExecutor(max_workers=1, thread_name_prefix="vbi-modes")
     return _SOLVER[pid]
+
+
+def _dense_flexibility(K: np.ndarray) -> np.ndarray:
+    """``K⁻¹`` (m/N) of a dense positive definite ``K`` (N/m): Cholesky factor and solve by LAPACK's
+    dpotrf/dpotrs as scipy.linalg.cho_factor/cho_solve call them (the same numbers), without their checks."""
+    factor, info = scipy.linalg.lapack.dpotrf(K, lower=False, clean=False)
+    if info == 0:
+        inverse, info = scipy.linalg.lapack.dpotrs(factor, np.eye(K.shape[0]), lower=False)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"static flexibility: K is not positive definite (LAPACK info {info})")
+    return inverse
 
 
 class _Assembly:

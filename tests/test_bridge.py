@@ -133,7 +133,7 @@ def test_a_started_model_solves_its_modes_beside_the_caller_and_is_the_built_mod
     monkeypatch.undo()
     assert solved_in and solved_in[0] is not threading.current_thread()
     built = build_bridge_model(bridge)
-    for name in ("x_nodes", "free_dofs", "K", "M", "C", "omega", "modes", "moment_matrix"):
+    for name in ("x_nodes", "free_dofs", "K", "M", "C", "omega", "modes", "moment_matrix", "static_flexibility"):
         assert np.array_equal(getattr(model, name), getattr(built, name)), name
     assert (model.alpha, model.beta, model.sections) == (built.alpha, built.beta, built.sections)
 
