@@ -33,14 +33,15 @@ def warm_up(scope: str = "all") -> float:
     except ImportError as exc:        # pragma: no cover - numba is a dependency
         raise KernelError(f"kernel: numba is not installed ({exc})") from None
     try:
-        from .bridge import Bridge, build_bridge_model
+        from .bridge import Bridge, start_bridge_model
         from .factors import static_envelope
         from .integrators import wilson
         from .road import iso8608_profiles
         from .simulate import Envelope, moment_envelope, path_extent, simulate
         from .vehicle import sprung_mass
 
-        model = build_bridge_model(Bridge(spans=(2.0, 2.0), element_length=1.0, name="warm-up"))
+        # started as a crossing starts it: the background thread of the modes is running afterwards
+        model = start_bridge_model(Bridge(spans=(2.0, 2.0), element_length=1.0, name="warm-up")).result()
         integrator, vehicle = wilson(0.005), sprung_mass(1000.0, 1.0e6, 1.0e3)
         road = iso8608_profiles("B", *path_extent(model.length, vehicle, 10.0, 0.5, integrator.dt),
                                 n_profiles=2, seed=1)
