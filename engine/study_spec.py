@@ -83,10 +83,15 @@ class StudySpec:
 
     def units(self) -> list[WorkUnit]:
         """Every work unit — one per (bridge, vehicle, speed), all classes in each — grouped by (bridge,
-        vehicle), speeds ascending."""
-        return [unit for b in self.bridges for v in self.vehicles
-                for unit in sweep_units(b, v, self.classes, self.speeds_kmh, self.n_profiles, self.seed, self.approach,
-                                        self.dt, self.integrator, self.theta, self.modes, self.contact)]
+        vehicle), speeds ascending. Formed (and validated) once per spec: the paper's 416 take 40 ms."""
+        formed = self.__dict__.get("_units")
+        if formed is None or formed[0] != self.modes:        # __post_init__ settles ``modes`` after the first
+            formed = (self.modes, [unit for b in self.bridges for v in self.vehicles
+                                   for unit in sweep_units(b, v, self.classes, self.speeds_kmh, self.n_profiles,
+                                                           self.seed, self.approach, self.dt, self.integrator,
+                                                           self.theta, self.modes, self.contact)])
+            object.__setattr__(self, "_units", formed)
+        return list(formed[1])
 
     @property
     def n_simulations(self) -> int:

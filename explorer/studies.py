@@ -166,10 +166,13 @@ def _scheduler_timeout(args: argparse.Namespace) -> float:
 
 
 def _recording_targets(args: argparse.Namespace) -> tuple[Path | None, Path | None]:
-    """``(--rrd file, --record-critical folder)``, checked before anything runs."""
-    from .recording import check_rrd_path
+    """``(--rrd file, --record-critical folder)``, checked before anything runs (rerun is imported only
+    when a recording is asked for: about 0.4 s before a study's workers could start)."""
+    rrd = None
+    if args.rrd:
+        from .recording import check_rrd_path
 
-    rrd = check_rrd_path(args.rrd, "rrd") if args.rrd else None
+        rrd = check_rrd_path(args.rrd, "rrd")
     folder = None
     if args.record_critical:
         from engine.errors import check_output_path
