@@ -182,7 +182,10 @@ def _recording_targets(args: argparse.Namespace) -> tuple[Path | None, Path | No
 
 
 def _write_recordings(sweeps: list, rrd: Path | None, folder: Path | None, data: dict) -> None:
-    """Save the sweep recording and the critical-velocity recordings; list them in ``data``."""
+    """Save the sweep recording and the critical-velocity recordings; list them in ``data`` (rerun is
+    imported only for them)."""
+    if rrd is None and folder is None:
+        return
     from engine.study import critical_runs
 
     from .sweep_recording import record_critical, save_sweep_recording

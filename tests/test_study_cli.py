@@ -395,3 +395,15 @@ def test_ctrl_c_while_drawing_figures_leaves_no_partial_folder(capsys, tmp_path,
     assert saved[0].parent != out / "figures"                      # ... elsewhere than in figures/
     assert {p.name: p.read_bytes() for p in (out / "figures").iterdir()} == before
     assert sorted(p.name for p in out.iterdir() if p.name.startswith(".")) == []
+
+
+def test_a_study_without_recordings_does_not_import_rerun(tmp_path):
+    """rerun takes about 0.4 s to import; a study that writes no recording must not pay for it, neither
+    before its workers start nor at the end (``--rrd`` and ``--record-critical`` import it)."""
+    script = ("import sys\nfrom explorer.cli import main\n"
+              f"main(['study', '--paper', '--profiles', '1', '--speeds', '60', '--workers', '1', '--quiet', "
+              f"'--out', {str(tmp_path / 'out')!r}])\n")
+    wrapper = f"import sys\ntry:\n    exec({script!r})\nexcept SystemExit:\n    pass\nprint('rerun' in sys.modules)\n"
+    process = subprocess.run([sys.executable, "-c", wrapper], capture_output=True, text=True, check=True,
+                             cwd=Path(__file__).resolve().parents[1])
+    assert process.stdout.strip().splitlines()[-1] == "False", process.stdout
