@@ -138,27 +138,44 @@ def test_a_started_model_solves_its_modes_beside_the_caller_and_is_the_built_mod
     assert (model.alpha, model.beta, model.sections) == (built.alpha, built.beta, built.sections)
 
 
-def _omega_in_child(bridge, queue):
+FORKED_SOLVE = """
+import multiprocessing, numpy as np
+from engine.bridge import start_bridge_model
+from engine.presets import load_bridge
+
+def child(bridge, queue):
     queue.put(start_bridge_model(bridge).result().omega)
 
-
-def test_a_forked_process_starts_its_own_solver_thread():
-    """A child forked after the parent has solved in the background does not inherit that thread; its
-    own solve must not wait on it forever (``queue.get`` fails after 60 s instead)."""
-    import multiprocessing
-
+if __name__ == "__main__":
     bridge = load_bridge("simply-supported-15")
-    parent = start_bridge_model(bridge).result().omega
+    parent = start_bridge_model(bridge).result().omega         # the parent's solver thread is running now
     context = multiprocessing.get_context("fork")
     queue = context.Queue()
-    child = context.Process(target=_omega_in_child, args=(bridge, queue))
-    child.start()
+    process = context.Process(target=child, args=(bridge, queue))
+    process.start()
     try:
-        assert np.array_equal(queue.get(timeout=60), parent)
+        print(np.array_equal(queue.get(timeout=60), parent))
     finally:
-        child.join(5)
-        if child.is_alive():
-            child.terminate()
+        process.join(5)
+        if process.is_alive():
+            process.terminate()
+"""
+
+
+def test_a_forked_process_starts_its_own_solver_thread(tmp_path):
+    """A child forked after the parent has solved in the background does not inherit that thread; its
+    own solve must not wait on it forever (``queue.get`` fails after 60 s instead). Run in a fresh process
+    of its own, which has no threads but the solver's when it forks."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = tmp_path / "forked_solve.py"
+    script.write_text(FORKED_SOLVE)
+    process = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120,
+                             cwd=Path(__file__).resolve().parents[1],
+                             env=__import__("os").environ | {"PYTHONPATH": str(Path(__file__).resolve().parents[1])})
+    assert process.stdout.strip().splitlines()[-1:] == ["True"], process.stdout + process.stderr
 
 
 # ---------------------------------------------------------------------------
