@@ -6,8 +6,12 @@ Units SI; a downward unit load gives negative deflection; moments sagging positi
 
 from __future__ import annotations
 
+import os
 import re
+import subprocess
+import sys
 import threading
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -166,15 +170,11 @@ def test_a_forked_process_starts_its_own_solver_thread(tmp_path):
     """A child forked after the parent has solved in the background does not inherit that thread; its
     own solve must not wait on it forever (``queue.get`` fails after 60 s instead). Run in a fresh process
     of its own, which has no threads but the solver's when it forks."""
-    import subprocess
-    import sys
-    from pathlib import Path
-
+    root = Path(__file__).resolve().parents[1]
     script = tmp_path / "forked_solve.py"
     script.write_text(FORKED_SOLVE)
-    process = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120,
-                             cwd=Path(__file__).resolve().parents[1],
-                             env=__import__("os").environ | {"PYTHONPATH": str(Path(__file__).resolve().parents[1])})
+    process = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120, cwd=root,
+                             env=os.environ | {"PYTHONPATH": str(root)})
     assert process.stdout.strip().splitlines()[-1:] == ["True"], process.stdout + process.stderr
 
 
