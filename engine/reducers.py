@@ -10,6 +10,8 @@ Both add to the kept modes' response ``B Φ_k η`` (N·m, m) the residual modes'
 
 from __future__ import annotations
 
+from collections import namedtuple
+
 import numpy as np
 from numba import njit, uint64
 
@@ -258,7 +260,6 @@ class MomentEnvelope:
         self._deflection_high = np.zeros((n_nodes, n_p))
         self._deflection_low = np.zeros((n_nodes, n_p))
         self._contact_low = start_forces(c, state) * state.contact
-        self._value = np.zeros(max(n_p, 1))
         n_scaled, n_ref = self.scales.shape
         if n_scaled and n_ref >= n_p:
             raise ValueError("MomentEnvelope: scaled roads need the smooth road as the march's last profile")
@@ -274,6 +275,18 @@ class MomentEnvelope:
         self.residual = (self._residual(c, b.residual_moments, state, t0),
                          self._residual(c, b.residual_deflections, state, t0),
                          self._residual(c, shear_table, state, t0))
+        # (modes, high, low, residual, scales, scaled high, scaled low, buffers) of every quantity kept
+        n_axles = len(c.tables.P)
+        self._quantities = [(np.ascontiguousarray(b.moment_modes), self._high, self._low, self.residual[0],
+                             self.scales, self._scaled_high, self._scaled_low)]
+        if self.deflections:
+            self._quantities.append((np.ascontiguousarray(b.deflection_modes), self._deflection_high,
+                                     self._deflection_low, self.residual[1], np.zeros((0, 0)), self._scaled_high,
+                                     self._scaled_low))
+        if n_shear:
+            self._quantities.append((self._shear_modes, self._shear_high, self._shear_low, self.residual[2],
+                                     self.scales, self._scaled_shear_high, self._scaled_shear_low))
+        self._quantities = [q + (envelope_buffers(b.n_modes, n_axles, q[0].shape[0], n_p),) for q in self._quantities]
 
     def _residual(self, c: Crossing, table: np.ndarray | None, state, t0: int) -> Residual:
         """The residual of one quantity (``table`` (2·n_nodes, n_out)); without residual modes empty tables, never read."""
@@ -292,18 +305,10 @@ class MomentEnvelope:
         k = max(0, min(n, self.c.first_coupled + 1 - row))                  # rows before it: the bridge is at rest
         if k == n:
             return
-        quantities = [(b.moment_modes, self._high, self._low, self.residual[0], self.scales, self._scaled_high,
-                       self._scaled_low)]
-        if self.deflections:
-            quantities.append((b.deflection_modes, self._deflection_high, self._deflection_low, self.residual[1],
-                               np.zeros((0, 0)), self._scaled_high, self._scaled_low))
-        if len(self.shear_nodes):
-            quantities.append((self._shear_modes, self._shear_high, self._shear_low, self.residual[2], self.scales,
-                               self._scaled_shear_high, self._scaled_shear_low))
-        for modes, high, low, residual, scales, scaled_high, scaled_low in quantities:
+        for modes, high, low, residual, scales, scaled_high, scaled_low, buffers in self._quantities:
             _envelope_block(out.eta, k, n, modes, not b.complete, out.elements, out.shapes, residual.table,
                             out.theta_forces, out.start_loads, residual.coef, residual.state, residual.lines,
-                            high, low, self._value, scales, scaled_high, scaled_low)
+                            high, low, scales, scaled_high, scaled_low, buffers)
 
     @property
     def moment_max(self) -> np.ndarray:
@@ -346,48 +351,100 @@ class MomentEnvelope:
         return self._scaled_low.transpose(0, 2, 1)
 
 
-@njit(cache=True, nogil=True, fastmath=FAST_MATH, _nrt=False)
+EnvelopeBuffers = namedtuple("EnvelopeBuffers", "kept loads weights lines modal residual")
+"""Scratch of :func:`_envelope_block` for one quantity (profile index last): ``kept`` (n_modes, n_p) the kept
+modes' state of a step, ``loads`` (2·n_axles, n_p) its θ-point tyre forces and kept start loads, ``weights``
+(n_nodes, 2·n_axles) and ``lines`` (n_axles, n_nodes) the residual's influence coefficients, ``modal`` and
+``residual`` (n_nodes, n_p) the kept modes' response and the residual's static load at every node."""
+
+
+PRODUCT_COLUMNS = 8   # the products' profile columns are padded to a multiple of this (see envelope_buffers)
+
+
+def envelope_buffers(n_modes: int, n_axles: int, n_nodes: int, n_p: int) -> EnvelopeBuffers:
+    """Zeroed :data:`EnvelopeBuffers` whose profile columns are padded with zeros to a multiple of
+    :data:`PRODUCT_COLUMNS`: BLAS sums a column of a product in an order that may depend on the
+    number of columns left over after its blocks of 8 (measured with OpenBLAS's Sandy Bridge, Haswell
+    and Skylake-X kernels, from 24 modes on), so that without padding a profile's moments would
+    depend on its batch in the last bit (tests/test_solver_paths.py checks that they do not)."""
+    padded = -(-max(n_p, 1) // PRODUCT_COLUMNS) * PRODUCT_COLUMNS
+    return EnvelopeBuffers(np.zeros((n_modes, padded)), np.zeros((2 * n_axles, padded)),
+                           np.zeros((n_nodes, 2 * n_axles)), np.zeros((n_axles, n_nodes)), np.zeros((n_nodes, padded)),
+                           np.zeros((n_nodes, padded)))
+
+
+@njit(cache=True, nogil=True, fastmath=FAST_MATH)     # with reference counting: np.dot returns its output
 def _envelope_block(eta, k, n, modes, has_residual, elements, shapes, table, theta_forces, start_loads, coef,
-                    state, lines0, high, low, value, scales, scaled_high, scaled_low):
+                    state, lines0, high, low, scales, scaled_high, scaled_low, buffers):
     """``high``/``low`` (n_nodes, n_p) ← max/min over rows ``k .. n-1`` of the block of the nodal total
-    ``modes @ η`` (``modes`` (n_nodes, n_modes), ``η`` = ``eta`` (n_modes, B, n_p)) plus, with
-    ``has_residual``, the residual (:func:`_residual_node`; ``lines0`` the lines at row k's start, left at
-    the last row's end). ``value`` is scratch of at least n_p. For every row c of ``scales``
-    (n_scaled, n_ref): ``scaled_high/low[c]`` (n_nodes, n_ref) ← the same of ``m0 + s (value − m0)``,
-    ``m0`` the last profile's total (see :class:`MomentEnvelope`)."""
-    n_modes, _, n_p = eta.shape
-    n_nodes = modes.shape[0]
-    n_p = uint64(n_p)
+    ``modes @ η`` (``modes`` (n_nodes, n_modes) C array, ``η`` = ``eta`` (n_modes, B, n_p)) plus, with
+    ``has_residual``, the residual (the step of :class:`Residual`; ``lines0`` the lines at row k's start,
+    left at the last row's end). For every row c of ``scales`` (n_scaled, n_ref):
+    ``scaled_high/low[c]`` (n_nodes, n_ref) ← the same of ``m0 + s (value − m0)``, ``m0`` the last
+    profile's total (see :class:`MomentEnvelope`). ``buffers``: :func:`envelope_buffers`.
+
+    A step is two matrix products by BLAS — the kept modes' response ``modes @ η_t`` and the
+    residual's static load ``S = W_t @ [F_θ; L]`` (``W_t = [−lines | −w0 (lines⁰ − lines)]ᵀ``, the
+    influence lines of :class:`Residual` at the step's end and start) — and one pass over nodes and
+    profiles for the residual's state, the total and its extremes (measured: 1.2–1.3× faster than
+    sums over modes and axles node by node, whose short loops set the pace).
+    """
+    w0, k1, tau = coef[0], coef[2], coef[3]
+    c0, c1, c2 = coef[4], coef[5], coef[6]
+    l0, l1, l2 = coef[7], coef[8], coef[9]
+    a00, a01, a02, a10, a11, a12 = coef[10], coef[11], coef[12], coef[13], coef[14], coef[15]
+    a20, a21, a22 = coef[16], coef[17], coef[18]
+    kept, loads, weights, lines, modal, residual = buffers
+    n_modes, _, n_p = eta.shape                                      # the buffers' columns past n_p stay zero
+    n_nodes, n_axles = modes.shape[0], theta_forces.shape[1]
     n_scaled, n_ref = scales.shape
     for t in range(k, n):
-        for node in range(n_nodes):
-            if has_residual:
-                _residual_node(t, node, elements, shapes, table, theta_forces, start_loads, coef, state, lines0,
-                               value)
-            else:
-                for p in range(n_p):
-                    value[p] = 0.0
-            m = 0
-            while m + 4 <= n_modes:       # four modes per pass: the same sum, in the same order, a quarter of the passes
-                c0, c1, c2, c3 = modes[node, m], modes[node, m + 1], modes[node, m + 2], modes[node, m + 3]
-                e0, e1, e2, e3 = eta[m, t], eta[m + 1, t], eta[m + 2, t], eta[m + 3, t]
-                for p in range(n_p):
-                    value[p] = value[p] + c0 * e0[p] + c1 * e1[p] + c2 * e2[p] + c3 * e3[p]
-                m += 4
-            for m in range(m, n_modes):
-                c, e = modes[node, m], eta[m, t]
-                for p in range(n_p):
-                    value[p] += c * e[p]
+        for m in range(n_modes):
             for p in range(n_p):
-                high[node, p] = max(high[node, p], value[p])
-                low[node, p] = min(low[node, p], value[p])
-            if n_scaled:
-                m0 = value[n_p - uint64(1)]
+                kept[m, p] = eta[m, t, p]
+        np.dot(modes, kept, modal)                                   # the kept modes' response
+        if has_residual:
+            kernel.residual_lines(table, elements[t], shapes[t], lines)
+            for node in range(n_nodes):
+                for i in range(n_axles):
+                    end = lines[i, node]
+                    weights[node, i] = -end
+                    weights[node, n_axles + i] = -(w0 * (lines0[i, node] - end))
+            for i in range(n_axles):
+                for p in range(n_p):
+                    loads[i, p] = theta_forces[t, i, p]
+                    loads[n_axles + i, p] = start_loads[t, i, p]
+            np.dot(weights, loads, residual)                         # the residual's static load S
+            for node in range(n_nodes):
+                u_, v_, a_, load, total = state[0, node], state[1, node], state[2, node], residual[node], modal[node]
+                hi, lo = high[node], low[node]
+                for p in range(n_p):
+                    u, v, a = u_[p], v_[p], a_[p]
+                    x = k1 * (load[p] + tau * (c0 * u + c1 * v + c2 * a))
+                    u1 = l0 * x + a00 * u + a01 * v + a02 * a
+                    v_[p] = l1 * x + a10 * u + a11 * v + a12 * a
+                    a_[p] = l2 * x + a20 * u + a21 * v + a22 * a
+                    u_[p] = u1
+                    value = total[p] + u1
+                    total[p] = value
+                    hi[p] = max(hi[p], value)
+                    lo[p] = min(lo[p], value)
+            for i in range(n_axles):
+                for node in range(n_nodes):
+                    lines0[i, node] = lines[i, node]
+        else:
+            for node in range(n_nodes):
+                total, hi, lo = modal[node], high[node], low[node]
+                for p in range(n_p):
+                    hi[p] = max(hi[p], total[p])
+                    lo[p] = min(lo[p], total[p])
+        if n_scaled:
+            for node in range(n_nodes):
+                total = modal[node]
+                m0 = total[n_p - 1]
                 for c in range(n_scaled):
                     s, h, lo = scales[c], scaled_high[c, node], scaled_low[c, node]
                     for p in range(n_ref):
-                        total = m0 + s[p] * (value[p] - m0)
-                        h[p] = max(h[p], total)
-                        lo[p] = min(lo[p], total)
-        if has_residual:
-            kernel.residual_lines(table, elements[t], shapes[t], lines0)
+                        value = m0 + s[p] * (total[p] - m0)
+                        h[p] = max(h[p], value)
+                        lo[p] = min(lo[p], value)

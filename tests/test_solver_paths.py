@@ -150,6 +150,24 @@ def test_envelope_equals_envelope_of_run(two_span, name, method, modes):
     assert np.all(ref.contact_min <= veh.static_loads)
 
 
+@pytest.mark.parametrize("modes", ["all", "auto"])
+def test_envelope_of_a_profile_does_not_depend_on_its_batch(modes):
+    """Bit for bit: a profile alone, in a batch of 3 and in a batch of 11 (the envelope's matrix products
+    by BLAS would otherwise sum a column in an order that depends on the batch from 24 modes on)."""
+    model = build_bridge_model(load_bridge("continuous-2x15"))
+    veh, integ = load_vehicle("5-axle"), wilson(0.002)
+    road = _road(model, veh, SPEED, 5.0, integ.dt, n_profiles=11, seed=17)
+    kw = dict(approach=5.0, integrator=integ, modes=modes, shears=True)
+    batch = simulate_envelope(model, veh, SPEED, road, **kw)
+    alone = simulate_envelope(model, veh, SPEED, road.select(0), **kw)
+    three = simulate_envelope(model, veh, SPEED, road.select(slice(4, 7)), **kw)
+    for field in ("moment_max", "moment_min", "deflection_min", "shear_max", "shear_min"):
+        got = getattr(batch, field)
+        assert np.array_equal(getattr(alone, field)[0], got[0]), field
+        assert np.array_equal(getattr(three, field), got[4:7]), field
+    assert _rel(batch.moment_max[0], batch.moment_max[1]) > 1e-3        # the profiles differ
+
+
 def test_fast_equals_dense_across_block_boundaries(two_span):
     """One profile, slow 5-axle: > 2048 coupled steps, i.e. many blocks of the march."""
     veh = load_vehicle("5-axle")
