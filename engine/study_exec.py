@@ -26,6 +26,7 @@ from typing import Callable
 import numpy as np
 
 from .errors import InputError
+from .host import avoid_huge_pages
 from .study_store import UnitStore
 
 BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
@@ -168,6 +169,7 @@ def execute(units, run: Callable, *, workers: int = 1, scheduler=None, store=Non
 # ---------------------------------------------------------------------------
 def _worker_init() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C and terminates workers
+    avoid_huge_pages()                            # a worker's roads and buffers grow by hundreds of MB
 
 
 @contextlib.contextmanager
