@@ -24,22 +24,46 @@ from .coupling import VehicleTables
 from .road import RoadProfile
 
 
+RESPONSE_TABLES = 4      # (T, B) pairs whose impulse responses a process keeps: the vehicles of a study
+_responses: dict[bytes, np.ndarray] = {}
+
+
 def impulse_responses(T: np.ndarray, B: np.ndarray, n: int) -> np.ndarray:
-    """``(n, d, k)`` array of ``T^j B`` for ``j = 0 .. n-1`` (by repeated doubling).
+    """``(n, d, k)`` array of ``T^j B`` for ``j = 0 .. n-1`` (by repeated doubling), read-only.
 
     Computed transposed, ``(T^j B)ᵀ = Bᵀ (Tᵀ)^j``, so that the result is a view of an ``(n, k, d)``
     C array: column i of ``T^j B`` is contiguous, the layout :func:`entry_state` reads.
+
+    The doubling always runs in whole blocks ``j = 2^i .. 2^(i+1) - 1`` (up to the first power of
+    two ≥ n), so ``T^j B`` is the same arithmetic for every ``n``, and a process keeps the table of
+    the last :data:`RESPONSE_TABLES` pairs (T, B): the units of a sweep share their vehicle and step
+    and differ only in the number of approach steps, and then take a slice of it.
     """
     d, k = B.shape
-    out = np.empty((max(n, 1) * k, d))
+    key = np.asarray(T.shape + B.shape).tobytes() + np.ascontiguousarray(T).tobytes() + np.ascontiguousarray(B).tobytes()
+    table = _responses.get(key)
+    if table is None or table.shape[0] < max(n, 1) * k:
+        table = _doubled_responses(T, B, n)
+        _responses.pop(key, None)
+        while len(_responses) >= RESPONSE_TABLES:
+            _responses.pop(next(iter(_responses)))
+        _responses[key] = table
+    return table[:n * k].reshape(n, k, d).transpose(0, 2, 1)
+
+
+def _doubled_responses(T: np.ndarray, B: np.ndarray, n: int) -> np.ndarray:
+    """``(2^m k, d)`` rows ``(T^j B)ᵀ`` for ``j = 0 .. 2^m - 1``, ``2^m`` the first power of two ≥ n, read-only."""
+    d, k = B.shape
+    size = 1 << max(0, int(n) - 1).bit_length()
+    out = np.empty((size * k, d))
     out[:k] = B.T
     done, power = 1, T.T.copy()
-    while done < n:
-        step = min(done, n - done)
-        np.matmul(out[:step * k], power, out=out[done * k:(done + step) * k])
-        done += step
+    while done < size:
+        np.matmul(out[:done * k], power, out=out[done * k:2 * done * k])
+        done *= 2
         power = power @ power
-    return out[:n * k].reshape(n, k, d).transpose(0, 2, 1)
+    out.flags.writeable = False
+    return out
 
 
 def entry_state(tables: VehicleTables, speed: float, road: RoadProfile, X: np.ndarray,

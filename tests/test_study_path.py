@@ -12,6 +12,7 @@ import pytest
 from engine.approach import entry_state, impulse_responses
 from engine.batch import speed_factors
 from engine.bridge import Bridge, build_bridge_model
+from engine.coupling import vehicle_tables
 from engine.integrators import newmark, wilson
 from engine.march import make_crossing, march
 from engine.reducers import Histories
@@ -32,6 +33,22 @@ def test_impulse_responses_are_matrix_powers():
     assert gamma.shape == (13, 4, 2)
     for j in (0, 1, 5, 12):
         assert np.allclose(gamma[j], np.linalg.matrix_power(T, j) @ B, rtol=1e-12, atol=1e-14)
+
+
+def test_impulse_responses_do_not_depend_on_their_count_or_the_cache():
+    """Bit for bit: the responses of 3000 approach steps computed alone equal the first 3000 of 5000 (one
+    table kept per process serves both), so a unit's entry state does not depend on the units before it."""
+    from engine import approach
+
+    tables = vehicle_tables(load_vehicle("5-axle"), wilson(0.002))
+    T, B = tables.approach_matrices()
+    approach._responses.clear()
+    alone = impulse_responses(T, B, 3000).copy()
+    approach._responses.clear()
+    longer = impulse_responses(T, B, 5000)
+    assert np.array_equal(impulse_responses(T, B, 3000), alone)          # a slice of the kept table
+    assert np.array_equal(longer[:3000], alone) and np.abs(alone).max() > 0
+    assert len(approach._responses) == 1 and not longer.flags.writeable
 
 
 @pytest.mark.parametrize("method", [wilson, newmark])
