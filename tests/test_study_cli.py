@@ -407,3 +407,45 @@ def test_a_study_without_recordings_does_not_import_rerun(tmp_path):
     process = subprocess.run([sys.executable, "-c", wrapper], capture_output=True, text=True, check=True,
                              cwd=Path(__file__).resolve().parents[1])
     assert process.stdout.strip().splitlines()[-1] == "False", process.stdout
+
+
+def _figures_of_a_small_study(tmp_path, name):
+    """The figures of a two-bridge study (12 of them: the paper's bridges, one vehicle, one speed, one profile)."""
+    from engine.presets import load_bridge, load_vehicle
+    from engine.study_spec import StudySpec, run_study
+    from explorer import study_figures
+
+    spec = StudySpec(bridges=(load_bridge("simply-supported-15"), load_bridge("continuous-2x15")),
+                     vehicles=(load_vehicle("2-axle"),), classes=("A",),
+                     speeds_kmh=(60.0, 90.0), n_profiles=2, approach=1.0)
+    study = run_study(spec, workers=1)
+    written = study_figures.write_figures(study, tmp_path / name)
+    return written, {p.name: p.read_bytes() for p in (tmp_path / name).iterdir()}
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux") or len(os.sched_getaffinity(0)) < 2, reason="needs fork and 2 cores")
+def test_figures_drawn_beside_a_helper_equal_those_drawn_alone_and_a_failed_helper_is_made_up_for(tmp_path, monkeypatch):
+    from explorer import study_figures
+
+    marker = tmp_path / "helper-ran"
+    real_draw_jobs = study_figures._draw_jobs
+
+    def marked(plt, jobs, folder):                   # runs in the forked helper only
+        marker.write_text(str(len(jobs)))
+        real_draw_jobs(plt, jobs, folder)
+
+    monkeypatch.setattr(study_figures, "_draw_jobs", marked)
+    written, helped = _figures_of_a_small_study(tmp_path, "helped")
+    assert marker.read_text() == str(len(written) // 2) and len(written) == len(helped) > 2
+    monkeypatch.setattr(study_figures, "_can_fork", lambda: False)
+    alone_written, alone = _figures_of_a_small_study(tmp_path, "alone")
+    assert [w.split("/")[1] for w in alone_written] == [w.split("/")[1] for w in written]
+    assert alone == helped                            # the same PNG bytes
+
+    def failing(plt, jobs, folder):
+        raise RuntimeError("the helper fails")
+
+    monkeypatch.setattr(study_figures, "_can_fork", lambda: True)
+    monkeypatch.setattr(study_figures, "_draw_jobs", failing)
+    _, made_up = _figures_of_a_small_study(tmp_path, "made-up")
+    assert made_up == helped
