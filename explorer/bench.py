@@ -130,7 +130,9 @@ def run_study_benchmark(workers: str = "auto", profiles: str | None = None, spee
     folder = tempfile.mkdtemp(prefix="vbi-bench-study-")
     try:
         start = time.perf_counter()
-        study = run_study(spec, workers=workers, store=Path(folder) / "units")
+        # as `vbi study` does: matplotlib is imported in a thread of this process while the workers run
+        study = run_study(spec, workers=workers, store=Path(folder) / "units",
+                          progress=study_figures.LoadWhileComputing())
         compute_s = time.perf_counter() - start
         figures = study_figures.write_figures(study, Path(folder) / "figures") if study_figures.have_matplotlib() else None
         study.elapsed_s = time.perf_counter() - start
