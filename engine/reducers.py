@@ -391,9 +391,12 @@ def _envelope_block(eta, k, n, modes, has_residual, elements, shapes, table, the
     """
     w0, k1, tau = coef[0], coef[2], coef[3]
     c0, c1, c2 = coef[4], coef[5], coef[6]
-    l0, l1, l2 = coef[7], coef[8], coef[9]
-    a00, a01, a02, a10, a11, a12 = coef[10], coef[11], coef[12], coef[13], coef[14], coef[15]
-    a20, a21, a22 = coef[16], coef[17], coef[18]
+    # the residual's step s' = L0 x + L1 s with x = k1 (S + τ c·s), as one map s' = b S + M s (the same
+    # recurrence in 15 operations per node and profile instead of 21: this pass runs at the core's peak)
+    b0, b1, b2 = coef[7] * k1, coef[8] * k1, coef[9] * k1
+    m00, m01, m02 = coef[10] + b0 * tau * c0, coef[11] + b0 * tau * c1, coef[12] + b0 * tau * c2
+    m10, m11, m12 = coef[13] + b1 * tau * c0, coef[14] + b1 * tau * c1, coef[15] + b1 * tau * c2
+    m20, m21, m22 = coef[16] + b2 * tau * c0, coef[17] + b2 * tau * c1, coef[18] + b2 * tau * c2
     kept, loads, weights, lines, modal, residual = buffers
     n_modes, _, n_p = eta.shape                                      # the buffers' columns past n_p stay zero
     n_nodes, n_axles = modes.shape[0], theta_forces.shape[1]
@@ -419,11 +422,10 @@ def _envelope_block(eta, k, n, modes, has_residual, elements, shapes, table, the
                 u_, v_, a_, load, total = state[0, node], state[1, node], state[2, node], residual[node], modal[node]
                 hi, lo = high[node], low[node]
                 for p in range(n_p):
-                    u, v, a = u_[p], v_[p], a_[p]
-                    x = k1 * (load[p] + tau * (c0 * u + c1 * v + c2 * a))
-                    u1 = l0 * x + a00 * u + a01 * v + a02 * a
-                    v_[p] = l1 * x + a10 * u + a11 * v + a12 * a
-                    a_[p] = l2 * x + a20 * u + a21 * v + a22 * a
+                    u, v, a, S = u_[p], v_[p], a_[p], load[p]
+                    u1 = b0 * S + m00 * u + m01 * v + m02 * a
+                    v_[p] = b1 * S + m10 * u + m11 * v + m12 * a
+                    a_[p] = b2 * S + m20 * u + m21 * v + m22 * a
                     u_[p] = u1
                     value = total[p] + u1
                     total[p] = value
