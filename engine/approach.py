@@ -10,9 +10,11 @@ coupled step ``F`` is
     s_F = Σ_t T^(F-1-t) B f_θ,t,
 
 and, ``r`` and ``dr/dx`` being linear interpolations of the profile's grid values, ``s_F`` is
-``W_h·h + W_s·h'`` for fixed weight matrices over the grid. The weights depend on the
-vehicle, the integrator, the speed and the grid but not on the profile, so a whole batch
-of profiles costs two matrix products — the same sum as stepping the recurrence, to round-off.
+``W_h·h + W_s·h'`` for fixed weight matrices over the grid. The slopes being differences of
+the heights (``np.gradient``), ``W_s·h'`` is itself a map of the heights, and ``s_F = W·h``. The
+weights depend on the vehicle, the integrator, the speed and the grid but not on the profile, so
+a whole batch of profiles costs one weighted sum of the grid's rows — the same sum as stepping
+the recurrence, to round-off.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ import numpy as np
 from numba import njit
 
 from .coupling import VehicleTables
+from .kernel import FAST_MATH
 from .road import RoadProfile
 
 
@@ -77,7 +80,8 @@ def entry_state(tables: VehicleTables, speed: float, road: RoadProfile, X: np.nd
     road : profiles (m, upward positive); the result has one column per profile.
     X : (F + 1, n_axles) axle positions (m) of steps ``0 .. F``, ``F`` the first coupled step
         (:func:`engine.march.first_coupled_step`); the vehicle starts at rest at step 0.
-    heights : the road's heights and slopes as (n_samples, n_p) C arrays, if already made.
+    heights : the road's heights and slopes as (n_samples, n_p) C arrays, if already made (only the
+        heights are read).
 
     Returns
     -------
@@ -97,9 +101,72 @@ def entry_state(tables: VehicleTables, speed: float, road: RoadProfile, X: np.nd
     w_slopes = np.zeros((hi - lo, 3 * nv))                             # below writes 3·n_v contiguous values
     by_axle = gamma.transpose(0, 2, 1)                                 # (F, k, d) C array: Γ_j's column i contiguous
     _accumulate_weights(by_axle, w0, w1, idx - lo, t, tables.kt, tables.ct * speed, w_heights, w_slopes)
+    # the slopes are differences of the heights (RoadProfile.slope_stencil): their weights move onto the
+    # heights of grid points lo - 1 .. hi
+    weights = np.zeros((3 * nv, hi - lo + 2))                          # grid points lo - 1 .. hi
+    _fold_slopes(w_heights, w_slopes, *road.slope_stencil(lo, hi), weights)
+    start, stop = max(lo - 1, 0), min(hi + 1, road.n_samples)           # the grid's points among them
     if heights is None:
-        return w_heights.T @ road.heights[:, lo:hi].T + w_slopes.T @ road.slopes[:, lo:hi].T
-    return w_heights.T @ heights[0][lo:hi] + w_slopes.T @ heights[1][lo:hi]
+        columns, offset = np.ascontiguousarray(road.heights[:, start:stop].T), 0
+    else:
+        columns, offset = heights[0], start
+    out = np.empty((3 * nv, n_p))
+    _weighted_rows(weights, start - (lo - 1), stop - start, columns, offset, out)
+    return out
+
+
+@njit(cache=True, fastmath=FAST_MATH)
+def _fold_slopes(w_heights, w_slopes, a, b, c, out):
+    """``out[r, k + 1]`` (grid point lo + k; ``out`` (n_rows, n_points + 2), zeroed) ← the weight of the height
+    there: its own, ``w_heights[k, r]``, plus those of the slopes it enters (``slope_k = a_k h_{k-1} +
+    b_k h_k + c_k h_{k+1}``, :meth:`engine.road.RoadProfile.slope_stencil`)."""
+    for k in range(w_heights.shape[0]):
+        ak, bk, ck = a[k], b[k], c[k]
+        for r in range(w_heights.shape[1]):
+            ws = w_slopes[k, r]
+            out[r, k] += ak * ws
+            out[r, k + 1] += w_heights[k, r] + bk * ws
+            out[r, k + 2] += ck * ws
+
+
+@njit(cache=True, fastmath=FAST_MATH)
+def _weighted_rows(weights, first, n_points, heights, offset, out):
+    """``out[r, p] = Σ_j weights[r, first + j] · heights[offset + j, p]`` for ``j = 0 .. n_points - 1``
+    (``out`` (n_rows, n_p)), summed over j in order — the same sum for a profile in any batch (a BLAS product's
+    order may depend on the batch's size) — three rows and four grid points per pass over the profiles
+    (measured: as fast as one BLAS product here)."""
+    n_rows, n_p = out.shape
+    for r in range(n_rows):
+        for p in range(n_p):
+            out[r, p] = 0.0
+    weights = weights[:, first:]
+    j = 0
+    while j + 4 <= n_points:
+        h0, h1, h2, h3 = heights[offset + j], heights[offset + j + 1], heights[offset + j + 2], heights[offset + j + 3]
+        r = 0
+        while r + 3 <= n_rows:
+            a0, a1, a2, a3 = weights[r, j], weights[r, j + 1], weights[r, j + 2], weights[r, j + 3]
+            b0, b1, b2, b3 = weights[r + 1, j], weights[r + 1, j + 1], weights[r + 1, j + 2], weights[r + 1, j + 3]
+            c0, c1, c2, c3 = weights[r + 2, j], weights[r + 2, j + 1], weights[r + 2, j + 2], weights[r + 2, j + 3]
+            ra, rb, rc = out[r], out[r + 1], out[r + 2]
+            for p in range(n_p):
+                x0, x1, x2, x3 = h0[p], h1[p], h2[p], h3[p]
+                ra[p] = ra[p] + a0 * x0 + a1 * x1 + a2 * x2 + a3 * x3
+                rb[p] = rb[p] + b0 * x0 + b1 * x1 + b2 * x2 + b3 * x3
+                rc[p] = rc[p] + c0 * x0 + c1 * x1 + c2 * x2 + c3 * x3
+            r += 3
+        for r in range(r, n_rows):
+            a0, a1, a2, a3 = weights[r, j], weights[r, j + 1], weights[r, j + 2], weights[r, j + 3]
+            ra = out[r]
+            for p in range(n_p):
+                ra[p] = ra[p] + a0 * h0[p] + a1 * h1[p] + a2 * h2[p] + a3 * h3[p]
+        j += 4
+    for j in range(j, n_points):
+        h = heights[offset + j]
+        for r in range(n_rows):
+            a, ra = weights[r, j], out[r]
+            for p in range(n_p):
+                ra[p] = ra[p] + a * h[p]
 
 
 @njit(cache=True)

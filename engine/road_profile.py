@@ -190,6 +190,29 @@ class RoadProfile:
         g = g0 + (slopes[:, idx + 1] - g0) * t
         return r.reshape(shape), g.reshape(shape)
 
+    def slope_stencil(self, lo: int, hi: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The differences that make :attr:`slopes` at samples ``lo .. hi-1``: arrays ``(a, b, c)`` of
+        ``hi - lo`` coefficients (1/m) with ``slope_j = a_j h_{j-1} + b_j h_j + c_j h_{j+1}``
+        (``a = 0`` at the first sample and ``c = 0`` at the last: one-sided differences there).
+
+        ``np.gradient``'s coefficients on this grid, so that a linear map of the slopes can be
+        applied to the heights instead (:func:`engine.approach.entry_state`).
+        """
+        n = self.n_samples
+        j = np.arange(lo, hi)
+        if self._equal_steps:
+            a, b, c = np.full(j.size, -0.5 / self._dx), np.zeros(j.size), np.full(j.size, 0.5 / self._dx)
+            first = last = 1.0 / self._dx
+        else:
+            x = self.x
+            inside = np.clip(j, 1, n - 2)
+            hs, hd = x[inside] - x[inside - 1], x[inside + 1] - x[inside]
+            a, b, c = -hd / (hs * (hd + hs)), (hd - hs) / (hd * hs), hs / (hd * (hd + hs))
+            first, last = 1.0 / (x[1] - x[0]), 1.0 / (x[n - 1] - x[n - 2])
+        for edge, (left, middle, right) in ((j == 0, (0.0, -first, first)), (j == n - 1, (-last, last, 0.0))):
+            a[edge], b[edge], c[edge] = left, middle, right
+        return a, b, c
+
     def interpolation(self, x_query: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Linear interpolation at ``x_query`` (m): flat interval indices ``j`` and weights ``t``.
 

@@ -438,3 +438,19 @@ def test_road_profile_validates_its_arrays():
     assert prof.heights.shape == (1, 3)
     with pytest.raises(ValueError):
         prof.heights[0, 0] = 1.0  # read-only
+
+
+@pytest.mark.parametrize("jitter", [0.0, 0.3])
+def test_slope_stencil_gives_the_slopes(jitter):
+    """The stencil's differences of the heights are :attr:`RoadProfile.slopes` (np.gradient), ends included,
+    on a generated grid and on one with unequal steps."""
+    rng = np.random.default_rng(5)
+    x = np.cumsum(1.0 + jitter * rng.uniform(-1.0, 1.0, 40)) * 0.05
+    road = RoadProfile(x, rng.standard_normal((3, x.size)) * 1e-3, np.zeros(3))
+    assert road._equal_steps == (jitter == 0.0)
+    n = x.size
+    for lo, hi in ((0, n), (0, 7), (5, 19), (30, n)):
+        a, b, c = road.slope_stencil(lo, hi)
+        h = np.pad(road.heights, ((0, 0), (1, 1)))          # h_{-1} and h_n are multiplied by zero
+        got = a * h[:, lo:hi] + b * h[:, lo + 1:hi + 1] + c * h[:, lo + 2:hi + 2]
+        np.testing.assert_allclose(got, road.slopes[:, lo:hi], rtol=1e-12, atol=1e-12 * np.abs(road.slopes).max())

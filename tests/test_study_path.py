@@ -14,11 +14,11 @@ from engine.batch import speed_factors
 from engine.bridge import Bridge, build_bridge_model
 from engine.coupling import vehicle_tables
 from engine.integrators import newmark, wilson
-from engine.march import make_crossing, march
+from engine.march import make_crossing, march, profile_columns
 from engine.reducers import Histories
 from engine.modal import modal_basis
 from engine.presets import load_bridge, load_vehicle
-from engine.road import iso8608_profiles
+from engine.road import RoadProfile, iso8608_profiles
 from engine.scenario import KMH, RoadSpec, Scenario, run_scenario
 from engine.dense import simulate_dense
 from engine.simulate import crossing_grid, moment_envelope, path_extent
@@ -68,6 +68,44 @@ def test_entry_state_equals_stepping_the_approach(name, method):
     assert np.max(np.abs(want_y)) > 1e-4
     for got, want in ((entry[:nv], want_y), (entry[nv:2 * nv], want_v)):
         assert np.max(np.abs(got - want)) <= 1e-11 * np.max(np.abs(want))
+
+
+@pytest.mark.parametrize("name", ["5-axle", "sprung-mass"])
+def test_entry_state_on_unequal_steps_equals_stepping_the_approach(name):
+    """A measured road's grid (unequal steps: its slopes are other differences of the heights), through
+    both ways of passing the heights."""
+    model = build_bridge_model(Bridge(spans=(6.0, 6.0), element_length=1.0))
+    veh, integ, speed, approach = load_vehicle(name), wilson(0.005), 15.0, 30.0
+    grid = iso8608_profiles("C", *path_extent(model.length, veh, speed, approach, integ.dt), n_profiles=2, seed=4)
+    rng = np.random.default_rng(2)
+    x = grid.x + 0.3 * grid.spacing * rng.uniform(-1.0, 1.0, grid.x.size) * (np.arange(grid.x.size) % 3 == 1)
+    road = RoadProfile(x, grid.heights, grid.gd_n0)
+    assert not road._equal_steps
+    c = make_crossing(modal_basis(model, "all", integ.dt), veh, speed, road, approach, integ)
+    stepped = Histories()
+    march(c, stepped)
+    first = c.first_coupled
+    nv = veh.n_dof
+    want_y, want_v = stepped.vehicle_displacements[:, first].T, stepped.vehicle_velocities[:, first].T
+    assert np.max(np.abs(want_y)) > 1e-4
+    for columns in (None, profile_columns(road)):
+        entry = entry_state(c.tables, speed, road, c.X[:first + 1], columns)
+        for got, want in ((entry[:nv], want_y), (entry[nv:2 * nv], want_v)):
+            assert np.max(np.abs(got - want)) <= 1e-11 * np.max(np.abs(want))
+
+
+def test_entry_state_of_a_profile_does_not_depend_on_its_batch():
+    """Bit for bit, alone and in batches of 5 and 40 (a BLAS product's sum may depend on the batch's size)."""
+    veh, integ, speed = load_vehicle("5-axle"), wilson(0.002), 20.0
+    model = build_bridge_model(load_bridge("continuous-2x15"))
+    road = iso8608_profiles("B", *path_extent(model.length, veh, speed, 20.0, integ.dt), n_profiles=40, seed=8)
+    c = make_crossing(modal_basis(model, "auto", integ.dt), veh, speed, road, 20.0, integ)
+    X = c.X[:c.first_coupled + 1]
+    batch = entry_state(c.tables, speed, road, X, profile_columns(road))
+    for picks in (slice(3, 4), slice(3, 8)):
+        part = road.select(picks)
+        assert np.array_equal(entry_state(c.tables, speed, part, X, profile_columns(part)), batch[:, picks])
+    assert np.abs(batch).max() > 0
 
 
 @pytest.mark.parametrize("name", VEHICLES)
