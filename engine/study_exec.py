@@ -186,10 +186,62 @@ def _single_threaded_blas():
                 os.environ[name] = value
 
 
+def _new_pool(workers: int) -> ProcessPoolExecutor:
+    """A pool of spawned workers; they start as work is submitted (submit under :func:`_single_threaded_blas`)."""
+    return ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
+                               initializer=_worker_init)
+
+
+def _terminate(pool: ProcessPoolExecutor) -> None:
+    for process in list((getattr(pool, "_processes", None) or {}).values()):
+        with contextlib.suppress(Exception):
+            process.terminate()
+    pool.shutdown(wait=True, cancel_futures=True)
+
+
+_started: list = []   # [pool, workers] of start_workers, until execute takes it or stop_workers ends it
+
+
+def start_workers(workers="auto") -> int:
+    """Start ``workers`` local worker processes (``"auto"``: the available cores) ahead of a job, so that
+    they import the engine and load the compiled kernel while the caller is still preparing it
+    (the command line starts them before its own imports, :mod:`explorer.launch`). The next
+    :func:`execute` with as many local workers uses them; :func:`stop_workers` ends them otherwise.
+    Returns the number started (0 for fewer than 2, or if some are already waiting)."""
+    n = check_workers(workers)
+    if n < 2 or _started:
+        return 0
+    from .warmup import warm_up
+
+    pool = _new_pool(n)
+    with _single_threaded_blas():   # inherited by the spawned workers before they import numpy
+        for _ in range(n):          # one each: every worker is spawned and loads the kernel now
+            pool.submit(warm_up, "all")
+    _started[:] = [pool, n]
+    return n
+
+
+def stop_workers() -> None:
+    """End the workers of :func:`start_workers` that no job has taken (at once: they hold no results)."""
+    if _started:
+        pool = _started[0]
+        _started.clear()
+        _terminate(pool)
+
+
+def _pool(workers: int) -> ProcessPoolExecutor:
+    """The workers started ahead if there are as many, else a new pool (the others are ended)."""
+    if _started and _started[1] == workers:
+        pool = _started[0]
+        _started.clear()
+        return pool
+    stop_workers()
+    return _new_pool(workers)
+
+
 def _run_local_pool(run: Callable, units, todo: list[int], workers: int, finished: Callable) -> None:
-    context = multiprocessing.get_context("spawn")
-    with _single_threaded_blas():  # inherited by the spawned workers before they import numpy
-        pool = ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_worker_init)
+    pool = _pool(workers)
+    with _single_threaded_blas():   # inherited by the workers spawned now, before they import numpy
         futures = {pool.submit(run, units[i]): i for i in todo}
     try:
         pending = set(futures)
@@ -200,10 +252,7 @@ def _run_local_pool(run: Callable, units, todo: list[int], workers: int, finishe
     except BaseException:
         for future in futures:
             future.cancel()
-        for process in list(getattr(pool, "_processes", {}).values()):
-            with contextlib.suppress(Exception):
-                process.terminate()
-        pool.shutdown(wait=True, cancel_futures=True)
+        _terminate(pool)
         raise
     pool.shutdown(wait=True)
 

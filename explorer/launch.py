@@ -1,0 +1,63 @@
+"""The ``vbi`` console script: :func:`explorer.cli.main`, but a study's worker processes start first.
+
+``vbi study`` with local workers (not ``--workers 1``, ``--scheduler`` or ``--help``) starts them
+before this process imports the command line (:func:`engine.study_exec.start_workers`): they import
+the engine and load the compiled kernel (about 0.8 s) while this process imports the command line
+and reads the study (about 0.6 s), and take the first work units as soon as they are handed out.
+Workers that the study does not use (it was resumed from its store, or it is small enough to run
+in this process) are ended when the command ends. Every other command runs as it would without this.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+
+for _variable in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):   # as explorer.cli does
+    os.environ.setdefault(_variable, "1")
+
+EARLY_WORKERS_COMMANDS = ("study",)
+
+
+def early_workers(argv: list[str]) -> str | None:
+    """The ``--workers`` value (``"auto"`` when not given) of a command whose workers start early, None for
+    any other command line (another command, ``--help``, ``--scheduler``, one worker or a value that the
+    command line will reject)."""
+    if not argv or argv[0] not in EARLY_WORKERS_COMMANDS:
+        return None
+    workers = "auto"
+    for k, arg in enumerate(argv[1:], start=1):
+        if arg in ("-h", "--help") or arg == "--scheduler" or arg.startswith("--scheduler="):
+            return None
+        if arg == "--workers":
+            workers = argv[k + 1] if k + 1 < len(argv) else ""
+        elif arg.startswith("--workers="):
+            workers = arg.split("=", 1)[1]
+    if workers.strip().lower() == "auto":
+        return "auto"
+    return workers if workers.isdigit() and int(workers) > 1 else None
+
+
+def main() -> int:
+    argv = sys.argv[1:]
+    workers = early_workers(argv)
+    started = 0
+    if workers is not None:
+        from engine.host import avoid_huge_pages
+        from engine.study_exec import start_workers
+
+        avoid_huge_pages()                   # before the workers start: they inherit it
+        started = start_workers(workers)
+    try:
+        from explorer.cli import main as cli_main
+
+        return cli_main(argv)
+    finally:
+        if started:
+            from engine.study_exec import stop_workers
+
+            stop_workers()
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,83 @@
+"""``vbi study`` starts its worker processes before the command line's imports (explorer.launch,
+engine.study_exec.start_workers): the study then runs on those workers, with the same numbers,
+and workers that no job takes are ended."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from engine import study_exec
+from engine.presets import load_bridge, load_vehicle
+from engine.study_spec import StudySpec, run_study
+from explorer.launch import early_workers
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.mark.parametrize("argv, expected", [
+    (["study", "--paper", "--out", "o"], "auto"),
+    (["study", "--paper", "--workers", "2", "--out", "o"], "2"),
+    (["study", "--workers=3"], "3"),
+    (["study", "--workers", "AUTO"], "auto"),
+    (["study", "--workers", "1"], None),
+    (["study", "--workers", "two"], None),
+    (["study", "--workers"], None),
+    (["study", "--scheduler", "tcp://127.0.0.1:8786"], None),
+    (["study", "--help"], None),
+    (["sweep", "--workers", "2"], None),
+    (["run"], None),
+    ([], None),
+])
+def test_early_workers_read_from_the_command_line(argv, expected):
+    assert early_workers(argv) == expected
+
+
+def _small_study() -> StudySpec:
+    return StudySpec(bridges=(load_bridge("simply-supported-15"),), vehicles=(load_vehicle("2-axle"),),
+                     classes=("A",), speeds_kmh=(40.0, 60.0, 80.0), n_profiles=3, approach=2.0)
+
+
+def test_a_study_runs_on_the_workers_started_ahead_with_the_same_numbers(monkeypatch):
+    alone = run_study(_small_study(), workers=1)
+    assert study_exec.start_workers(2) == 2 and study_exec.start_workers(2) == 0     # the second: some wait
+    started = study_exec._started[0]
+
+    def no_new_pool(workers):
+        raise AssertionError("a second pool was started")
+
+    monkeypatch.setattr(study_exec, "_new_pool", no_new_pool)
+    ahead = run_study(_small_study(), workers=2)
+    assert study_exec._started == [] and started._shutdown_thread
+    for key, sweep in alone.sweeps.items():
+        for name, values in sweep.values.items():
+            np.testing.assert_array_equal(ahead.sweeps[key].values[name], values, err_msg=name)
+
+
+def test_workers_no_job_takes_are_ended():
+    assert study_exec.start_workers(2) == 2
+    processes = list(study_exec._started[0]._processes.values())
+    assert len(processes) == 2
+    study_exec.stop_workers()
+    assert study_exec._started == [] and not any(p.is_alive() for p in processes)
+    assert study_exec.start_workers(2) == 2                       # a job with another count: a new pool
+    processes = list(study_exec._started[0]._processes.values())
+    pool = study_exec._pool(3)
+    try:
+        assert study_exec._started == [] and not any(p.is_alive() for p in processes)
+    finally:
+        pool.shutdown()
+
+
+def test_bad_input_with_early_workers_is_one_line_exit_2_and_nothing_written(tmp_path):
+    out = tmp_path / "out"
+    done = subprocess.run([sys.executable, "-m", "explorer.launch", "study", "--paper", "--profiles", "0",
+                           "--workers", "2", "--out", str(out)], capture_output=True, text=True, cwd=ROOT,
+                          timeout=120)
+    assert done.returncode == 2, done.stderr
+    assert done.stderr.strip().splitlines() == [done.stderr.strip()] and done.stderr.startswith("vbi: error: ")
+    assert not out.exists()
