@@ -431,6 +431,7 @@ def _envelope_block(eta, k, n, modes, has_residual, elements, shapes, table, the
                     total[p] = value
                     hi[p] = max(hi[p], value)
                     lo[p] = min(lo[p], value)
+                _scaled_extremes(total, n_p, scales, scaled_high, scaled_low, node)   # while the node's row is in cache
             for i in range(n_axles):
                 for node in range(n_nodes):
                     lines0[i, node] = lines[i, node]
@@ -440,13 +441,20 @@ def _envelope_block(eta, k, n, modes, has_residual, elements, shapes, table, the
                 for p in range(n_p):
                     hi[p] = max(hi[p], total[p])
                     lo[p] = min(lo[p], total[p])
-        if n_scaled:
-            for node in range(n_nodes):
-                total = modal[node]
-                m0 = total[n_p - 1]
-                for c in range(n_scaled):
-                    s, h, lo = scales[c], scaled_high[c, node], scaled_low[c, node]
-                    for p in range(n_ref):
-                        value = m0 + s[p] * (total[p] - m0)
-                        h[p] = max(h[p], value)
-                        lo[p] = min(lo[p], value)
+                _scaled_extremes(total, n_p, scales, scaled_high, scaled_low, node)
+
+
+@njit(cache=True, fastmath=FAST_MATH, inline="always")
+def _scaled_extremes(total, n_p, scales, scaled_high, scaled_low, node):
+    """``scaled_high/low[c, node]`` ← max/min with ``m0 + s (total − m0)`` for every row ``s`` of ``scales``,
+    ``m0 = total[n_p - 1]`` the last profile's total at the node (see :class:`MomentEnvelope`)."""
+    n_scaled, n_ref = scales.shape
+    if n_scaled == 0:
+        return
+    m0 = total[n_p - 1]
+    for c in range(n_scaled):
+        s, h, lo = scales[c], scaled_high[c, node], scaled_low[c, node]
+        for p in range(n_ref):
+            value = m0 + s[p] * (total[p] - m0)
+            h[p] = max(h[p], value)
+            lo[p] = min(lo[p], value)
