@@ -217,3 +217,20 @@ def test_classes_crossed_in_one_march_equal_each_class_alone():
                 assert np.mean(rows[c][name] == values) > 0.95, (c, name)   # a node, unless a near tie
             else:
                 np.testing.assert_allclose(rows[c][name], values, rtol=1e-11, atol=0, err_msg=f"{c} {name}")
+
+
+@pytest.mark.parametrize("n_profiles", [5, 11])
+def test_classes_crossed_in_one_march_with_a_batch_off_the_padding(n_profiles):
+    """As above with batches of 5 + 1 and 11 + 1 roads: not multiples of the envelope products' column
+    padding (8), so that the smooth road's lane, whose totals the other classes are scaled about, is not
+    the buffers' last column."""
+    from engine.batch import class_factors
+
+    scenario = Scenario(bridge=load_bridge("continuous-2x15"), vehicle=load_vehicle("5-axle"), speed=70 * KMH,
+                        road=RoadSpec(roughness="A", seed=3), approach=5.0)
+    rows = class_factors(scenario, ("A", "B"), n_profiles)
+    for c in ("A", "B"):
+        alone = speed_factors(dataclasses.replace(scenario, road=RoadSpec(roughness=c, seed=3)), n_profiles)
+        for name, values in alone.items():
+            if not name.endswith("_x"):
+                np.testing.assert_allclose(rows[c][name], values, rtol=1e-11, atol=0, err_msg=f"{c} {name}")
