@@ -103,7 +103,7 @@ def entry_state(tables: VehicleTables, speed: float, road: RoadProfile, X: np.nd
     _accumulate_weights(by_axle, w0, w1, idx - lo, t, tables.kt, tables.ct * speed, w_heights, w_slopes)
     # the slopes are differences of the heights (RoadProfile.slope_stencil): their weights move onto the
     # heights of grid points lo - 1 .. hi
-    weights = np.zeros((3 * nv, hi - lo + 2))                          # grid points lo - 1 .. hi
+    weights = np.zeros((hi - lo + 2, 3 * nv))                          # grid points lo - 1 .. hi
     _fold_slopes(w_heights, w_slopes, *road.slope_stencil(lo, hi), weights)
     start, stop = max(lo - 1, 0), min(hi + 1, road.n_samples)           # the grid's points among them
     if heights is None:
@@ -117,37 +117,37 @@ def entry_state(tables: VehicleTables, speed: float, road: RoadProfile, X: np.nd
 
 @njit(cache=True, fastmath=FAST_MATH)
 def _fold_slopes(w_heights, w_slopes, a, b, c, out):
-    """``out[r, k + 1]`` (grid point lo + k; ``out`` (n_rows, n_points + 2), zeroed) ← the weight of the height
+    """``out[k + 1, r]`` (grid point lo + k; ``out`` (n_points + 2, n_rows), zeroed) ← the weight of the height
     there: its own, ``w_heights[k, r]``, plus those of the slopes it enters (``slope_k = a_k h_{k-1} +
     b_k h_k + c_k h_{k+1}``, :meth:`engine.road.RoadProfile.slope_stencil`)."""
     for k in range(w_heights.shape[0]):
         ak, bk, ck = a[k], b[k], c[k]
         for r in range(w_heights.shape[1]):
             ws = w_slopes[k, r]
-            out[r, k] += ak * ws
-            out[r, k + 1] += w_heights[k, r] + bk * ws
-            out[r, k + 2] += ck * ws
+            out[k, r] += ak * ws
+            out[k + 1, r] += w_heights[k, r] + bk * ws
+            out[k + 2, r] += ck * ws
 
 
 @njit(cache=True, fastmath=FAST_MATH)
 def _weighted_rows(weights, first, n_points, heights, offset, out):
-    """``out[r, p] = Σ_j weights[r, first + j] · heights[offset + j, p]`` for ``j = 0 .. n_points - 1``
+    """``out[r, p] = Σ_j weights[first + j, r] · heights[offset + j, p]`` for ``j = 0 .. n_points - 1``
     (``out`` (n_rows, n_p)), summed over j in order — the same sum for a profile in any batch (a BLAS product's
     order may depend on the batch's size) — three rows and four grid points per pass over the profiles
     (measured: as fast as one BLAS product here)."""
-    n_rows, n_p = out.shape
+    n_rows, n_p = out.shape                  # weights: (grid point, row)
     for r in range(n_rows):
         for p in range(n_p):
             out[r, p] = 0.0
-    weights = weights[:, first:]
+    weights = weights[first:]
     j = 0
     while j + 4 <= n_points:
         h0, h1, h2, h3 = heights[offset + j], heights[offset + j + 1], heights[offset + j + 2], heights[offset + j + 3]
         r = 0
         while r + 3 <= n_rows:
-            a0, a1, a2, a3 = weights[r, j], weights[r, j + 1], weights[r, j + 2], weights[r, j + 3]
-            b0, b1, b2, b3 = weights[r + 1, j], weights[r + 1, j + 1], weights[r + 1, j + 2], weights[r + 1, j + 3]
-            c0, c1, c2, c3 = weights[r + 2, j], weights[r + 2, j + 1], weights[r + 2, j + 2], weights[r + 2, j + 3]
+            a0, a1, a2, a3 = weights[j, r], weights[j + 1, r], weights[j + 2, r], weights[j + 3, r]
+            b0, b1, b2, b3 = weights[j, r + 1], weights[j + 1, r + 1], weights[j + 2, r + 1], weights[j + 3, r + 1]
+            c0, c1, c2, c3 = weights[j, r + 2], weights[j + 1, r + 2], weights[j + 2, r + 2], weights[j + 3, r + 2]
             ra, rb, rc = out[r], out[r + 1], out[r + 2]
             for p in range(n_p):
                 x0, x1, x2, x3 = h0[p], h1[p], h2[p], h3[p]
@@ -156,7 +156,7 @@ def _weighted_rows(weights, first, n_points, heights, offset, out):
                 rc[p] = rc[p] + c0 * x0 + c1 * x1 + c2 * x2 + c3 * x3
             r += 3
         for r in range(r, n_rows):
-            a0, a1, a2, a3 = weights[r, j], weights[r, j + 1], weights[r, j + 2], weights[r, j + 3]
+            a0, a1, a2, a3 = weights[j, r], weights[j + 1, r], weights[j + 2, r], weights[j + 3, r]
             ra = out[r]
             for p in range(n_p):
                 ra[p] = ra[p] + a0 * h0[p] + a1 * h1[p] + a2 * h2[p] + a3 * h3[p]
@@ -164,7 +164,7 @@ def _weighted_rows(weights, first, n_points, heights, offset, out):
     for j in range(j, n_points):
         h = heights[offset + j]
         for r in range(n_rows):
-            a, ra = weights[r, j], out[r]
+            a, ra = weights[j, r], out[r]
             for p in range(n_p):
                 ra[p] = ra[p] + a * h[p]
 
