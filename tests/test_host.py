@@ -12,11 +12,13 @@ import pytest
 pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="prctl is Linux's")
 
 STATUS = "import re; print(re.search(r'THP_enabled:\\s*(\\d)', open('/proc/self/status').read()).group(1))"
+# a process inherits the setting (the test process has it when a test ran the command line in it): start from "on"
+ALLOWED = "import ctypes; assert ctypes.CDLL(None).prctl(41, 0, 0, 0, 0) == 0"
 
 
 def _thp_enabled(code: str, **env) -> str:
-    out = subprocess.run([sys.executable, "-c", code + "\n" + STATUS], capture_output=True, text=True, check=True,
-                         env={**os.environ, **env}).stdout.split()
+    out = subprocess.run([sys.executable, "-c", ALLOWED + "\n" + code + "\n" + STATUS], capture_output=True,
+                         text=True, check=True, env={**os.environ, **env}).stdout.split()
     return out[-1]
 
 
