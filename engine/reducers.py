@@ -229,8 +229,8 @@ class MomentEnvelope:
     and the smallest tyre force (N). After :func:`engine.march.march`: ``moment_max``, ``moment_min``,
     ``deflection_min`` (n_p, n_nodes) and ``contact_min`` (n_p, n_axles).
 
-    The total at a node and step — kept modes plus residual — is formed and compared in one
-    compiled pass (:func:`_envelope_block`) and never stored.
+    The total at a node and step — kept modes plus residual — is formed step by step (two BLAS
+    products and one compiled pass, :func:`_envelope_block`), compared and never stored.
 
     ``scales`` (n_scaled, n_ref), optional, adds roads that are the first ``n_ref`` profiles scaled:
     bilateral contact makes the response affine in the road, so the total moment of road
