@@ -4,8 +4,10 @@ Linux may back large arrays with transparent huge pages (2 MiB). On a virtual ma
 memory the host only backs when first touched, such a page can cost far more than it saves: on
 the 2-core VM the README's figures come from, a fresh 13.6 MB array took 43–195 ms to fill with
 huge pages and 4.4–7.4 ms without (measured in one process holding 40 of them). A study's
-worker grows by a few hundred MB of roads and buffers, so the command line opts its
-processes out (:func:`avoid_huge_pages`; ``VBI_HUGE_PAGES=1`` keeps them).
+worker grows by a few hundred MB of roads and buffers, so ``vbi study`` and ``vbi sweep`` and
+the study's worker processes opt out (:func:`avoid_huge_pages`; ``VBI_HUGE_PAGES=1`` keeps
+them). A single crossing, which reuses its memory, keeps them (measured interleaved in one
+process: 1–2 % faster with them).
 """
 
 from __future__ import annotations

@@ -424,7 +424,8 @@ COMMANDS = {"info": cmd_info, "run": cmd_run, "sweep": cmd_sweep, "study": cmd_s
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``vbi`` console script; returns the exit status."""
     argv = sys.argv[1:] if argv is None else argv
-    avoid_huge_pages()              # see engine.host: on a VM, fresh huge pages cost more than they save
+    if argv[:1] in (["study"], ["sweep"]):   # engine.host: their processes grow by hundreds of MB
+        avoid_huge_pages()
     # numpy's overflow/invalid warnings would print source lines: a non-finite result is an error anyway
     warnings.filterwarnings("ignore", category=RuntimeWarning, module="numpy")
     warnings.filterwarnings("ignore", category=RuntimeWarning, module=r"engine\.")

@@ -40,4 +40,6 @@ def test_huge_pages_kept_on_request_and_by_study_workers_turned_off():
     assert _thp_enabled("from engine.host import avoid_huge_pages; assert not avoid_huge_pages()",
                         VBI_HUGE_PAGES="1") == "1"
     assert _thp_enabled("from engine.study_exec import _worker_init; _worker_init()") == "0"
-    assert _thp_enabled("from explorer.cli import main; main(['info'])") == "0"
+    bad_study = "from explorer.cli import main; assert main(['study', '--paper', '--profiles', '0', '--out', 'x']) == 2"
+    assert _thp_enabled(bad_study) == "0"                           # vbi study and vbi sweep opt out
+    assert _thp_enabled("from explorer.cli import main; main(['info'])") == "1"    # a crossing keeps them
