@@ -123,8 +123,13 @@ def _draw(study: StudyResult, folder: Path, name_shown: str) -> list[str]:
             _finish(plt, make(), folder / name)
         if helper is not None:
             helper.join(HELPER_TIMEOUT)
+            if helper.is_alive():               # hung: stopped before its figures are drawn here
+                helper.terminate()
+                helper.join()
             if helper.exitcode != 0:
                 for name, make in jobs[1::2]:
+                    for stray in folder.glob(f".{name}.*.tmp"):      # a stopped helper's half-written file
+                        stray.unlink(missing_ok=True)
                     _finish(plt, make(), folder / name)
     finally:
         if helper is not None and helper.is_alive():

@@ -449,3 +449,21 @@ def test_figures_drawn_beside_a_helper_equal_those_drawn_alone_and_a_failed_help
     monkeypatch.setattr(study_figures, "_draw_jobs", failing)
     _, made_up = _figures_of_a_small_study(tmp_path, "made-up")
     assert made_up == helped
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux") or len(os.sched_getaffinity(0)) < 2, reason="needs fork and 2 cores")
+def test_a_hung_figure_helper_is_stopped_and_its_half_written_file_not_kept(tmp_path, monkeypatch):
+    from explorer import study_figures
+
+    monkeypatch.setattr(study_figures, "_can_fork", lambda: False)
+    _, alone = _figures_of_a_small_study(tmp_path, "alone")
+
+    def hang(plt, jobs, folder):                       # the helper writes half a file, then never finishes
+        (folder / f".{jobs[0][0]}.half.tmp").write_bytes(b"half")
+        signal.pause()
+
+    monkeypatch.setattr(study_figures, "_can_fork", lambda: True)
+    monkeypatch.setattr(study_figures, "_draw_jobs", hang)
+    monkeypatch.setattr(study_figures, "HELPER_TIMEOUT", 0.2)      # the hang is certain: no race with it
+    _, made_up = _figures_of_a_small_study(tmp_path, "made-up")
+    assert made_up == alone and not list((tmp_path / "made-up").glob(".*"))
