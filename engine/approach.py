@@ -28,6 +28,7 @@ from .road import RoadProfile
 
 
 RESPONSE_TABLES = 4      # (T, B) pairs whose impulse responses a process keeps: the vehicles of a study
+RESPONSE_TABLE_BYTES = 64 << 20   # larger tables (very slow crossings) are not kept
 _responses: dict[bytes, np.ndarray] = {}
 
 
@@ -39,8 +40,9 @@ def impulse_responses(T: np.ndarray, B: np.ndarray, n: int) -> np.ndarray:
 
     The doubling always runs in whole blocks ``j = 2^i .. 2^(i+1) - 1`` (up to the first power of
     two ≥ n), so ``T^j B`` is the same arithmetic for every ``n``, and a process keeps the table of
-    the last :data:`RESPONSE_TABLES` pairs (T, B): the units of a sweep share their vehicle and step
-    and differ only in the number of approach steps, and then take a slice of it.
+    the last :data:`RESPONSE_TABLES` pairs (T, B) (each up to :data:`RESPONSE_TABLE_BYTES`; the paper
+    study's largest, the 5-axle truck at 10 km/h, is 35 MB): the units of a sweep share their vehicle
+    and step and differ only in the number of approach steps, and then take a slice of it.
     """
     d, k = B.shape
     key = np.asarray(T.shape + B.shape).tobytes() + np.ascontiguousarray(T).tobytes() + np.ascontiguousarray(B).tobytes()
@@ -48,9 +50,10 @@ def impulse_responses(T: np.ndarray, B: np.ndarray, n: int) -> np.ndarray:
     if table is None or table.shape[0] < max(n, 1) * k:
         table = _doubled_responses(T, B, n)
         _responses.pop(key, None)
-        while len(_responses) >= RESPONSE_TABLES:
-            _responses.pop(next(iter(_responses)))
-        _responses[key] = table
+        if table.nbytes <= RESPONSE_TABLE_BYTES:
+            while len(_responses) >= RESPONSE_TABLES:
+                _responses.pop(next(iter(_responses)))
+            _responses[key] = table
     return table[:n * k].reshape(n, k, d).transpose(0, 2, 1)
 
 
