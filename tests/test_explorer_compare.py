@@ -123,8 +123,9 @@ def test_taller_plots_double_the_history_plots_height_and_a_plot_opens_large(tab
     plot's corner button (viser's expand) opens it in a large window."""
     page, session = tab
     fitted = session.panels.plot_height()
-    before = chart(page, "C1 (sagging", lambda c: c["height"] == fitted)
-    speed = chart(page, "Factor vs speed", lambda c: c["height"] == fitted)
+    # laid out (a chart can be in the page at its height before it has a width: seen once in a full run)
+    before = chart(page, "C1 (sagging", lambda c: c["height"] == fitted and c["width"] > 0)
+    speed = chart(page, "Factor vs speed", lambda c: c["height"] == fitted and c["width"] > 0)
     page.get_by_label("Taller plots").check()
     after = chart(page, "C1 (sagging", lambda c: c["height"] > 1.5 * before["height"])
     assert after["width"] == before["width"] and after["height"] == 2 * fitted
