@@ -19,6 +19,13 @@ from explorer.launch import early_workers
 ROOT = Path(__file__).resolve().parents[1]
 
 
+@pytest.fixture(autouse=True)
+def no_workers_left():
+    """Whatever a test leaves started is ended (the next test starts from none)."""
+    yield
+    study_exec.stop_workers()
+
+
 @pytest.mark.parametrize("argv, expected", [
     (["study", "--paper", "--out", "o"], "auto"),
     (["study", "--paper", "--workers", "2", "--out", "o"], "2"),
