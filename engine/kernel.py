@@ -95,11 +95,13 @@ State = namedtuple("State", "bridge vehicle contact q")
 (3, n_v, n_p); ``contact`` (n_axles, n_p), 1.0 in contact; ``q`` (n_axles, n_p) road forces (N)."""
 
 Outputs = namedtuple("Outputs", "eta eta_rate forces theta_forces start_loads vehicle vehicle_rate contact "
-                                "compression road deck elements shapes unsettled")
-"""One entry per step end of a block of B steps, profile index last: ``eta``, ``eta_rate`` (n_modes, B, n_p);
-``forces`` (N), the θ-point tyre forces ``theta_forces`` (N) and the loads kept at the step's start
-position ``start_loads`` (N, ``P + q⁰`` in contact), ``contact``, ``compression`` (m), ``road`` (m),
-``deck`` (deck displacement under the tyre, m) (B, n_axles, n_p); ``vehicle``, ``vehicle_rate``
+                                "compression road deck elements shapes unsettled loads")
+"""One entry per step end of a block of B steps, profile index last: ``eta``, ``eta_rate`` (B, n_modes, n_c);
+``forces`` (N), ``contact``, ``compression`` (m), ``road`` (m), ``deck`` (deck displacement under the tyre, m)
+(B, n_axles, n_p); ``loads`` (B, 2 n_axles, n_c): the θ-point tyre forces ``theta_forces`` (N) and the loads
+kept at the step's start position ``start_loads`` (N, ``P + q⁰`` in contact) are its two halves (views,
+(B, n_axles, n_c)). ``n_c ≥ n_p``: the columns past the profiles stay zero, so that a step's ``eta[t]`` and
+``loads[t]`` are the padded operands of the reducers' matrix products; ``vehicle``, ``vehicle_rate``
 (B, n_v, n_p); the element under each axle ``elements`` (B, n_axles; -1 off the deck) and its
 Hermite values ``shapes`` (B, n_axles, 4), from which the residual influence lines follow
 (:func:`residual_lines`); ``unsettled`` (n_p,) a count. Rows of steps before the first coupled
@@ -387,6 +389,83 @@ def _weighted_gram(psi, weight, pairs, G):
         G[pairs[q, 1], pairs[q, 0]] = G[pairs[q, 0], pairs[q, 1]]
 
 
+@njit(cache=True, fastmath=FAST_MATH, inline="always")
+def _entry(A, i, j, transposed):
+    return A[j, i] if transposed else A[i, j]
+
+
+@njit(cache=True, fastmath=FAST_MATH)
+def _batch_product(A, X, Y, p0, p1, accumulate, transposed):
+    """``Y[i, p] (+)= Σ_j a_ij X[j, p]`` (``a_ij = A[j, i]`` if ``transposed`` else ``A[i, j]``) for profiles
+    ``p0 .. p1-1``, the profile loop innermost: four rows and four terms per pass over the profiles, each
+    sum in the order j = 0, 1, … (the sums of the one-profile path), a block of four zero terms skipped."""
+    n, k = (A.shape[1], A.shape[0]) if transposed else A.shape
+    i = 0
+    while i < n:
+        four = i + 4 <= n
+        y0 = Y[i]
+        y1, y2, y3 = (Y[i + 1], Y[i + 2], Y[i + 3]) if four else (y0, y0, y0)
+        if not accumulate:
+            for p in range(p0, p1):
+                y0[p] = 0.0
+            if four:
+                for p in range(p0, p1):
+                    y1[p] = 0.0
+                    y2[p] = 0.0
+                    y3[p] = 0.0
+        j = 0
+        while j < k:
+            terms = min(4, k - j)
+            if four and terms == 4:
+                a00, a01, a02, a03 = _entry(A, i, j, transposed), _entry(A, i, j + 1, transposed), \
+                    _entry(A, i, j + 2, transposed), _entry(A, i, j + 3, transposed)
+                a10, a11, a12, a13 = _entry(A, i + 1, j, transposed), _entry(A, i + 1, j + 1, transposed), \
+                    _entry(A, i + 1, j + 2, transposed), _entry(A, i + 1, j + 3, transposed)
+                a20, a21, a22, a23 = _entry(A, i + 2, j, transposed), _entry(A, i + 2, j + 1, transposed), \
+                    _entry(A, i + 2, j + 2, transposed), _entry(A, i + 2, j + 3, transposed)
+                a30, a31, a32, a33 = _entry(A, i + 3, j, transposed), _entry(A, i + 3, j + 1, transposed), \
+                    _entry(A, i + 3, j + 2, transposed), _entry(A, i + 3, j + 3, transposed)
+                if (a00 != 0.0 or a01 != 0.0 or a02 != 0.0 or a03 != 0.0 or a10 != 0.0 or a11 != 0.0 or a12 != 0.0
+                        or a13 != 0.0 or a20 != 0.0 or a21 != 0.0 or a22 != 0.0 or a23 != 0.0 or a30 != 0.0
+                        or a31 != 0.0 or a32 != 0.0 or a33 != 0.0):
+                    x0, x1, x2, x3 = X[j], X[j + 1], X[j + 2], X[j + 3]
+                    for p in range(p0, p1):
+                        u0, u1, u2, u3 = x0[p], x1[p], x2[p], x3[p]
+                        y0[p] = y0[p] + a00 * u0 + a01 * u1 + a02 * u2 + a03 * u3
+                        y1[p] = y1[p] + a10 * u0 + a11 * u1 + a12 * u2 + a13 * u3
+                        y2[p] = y2[p] + a20 * u0 + a21 * u1 + a22 * u2 + a23 * u3
+                        y3[p] = y3[p] + a30 * u0 + a31 * u1 + a32 * u2 + a33 * u3
+                j += 4
+            elif four:
+                a0, a1, a2, a3 = _entry(A, i, j, transposed), _entry(A, i + 1, j, transposed), \
+                    _entry(A, i + 2, j, transposed), _entry(A, i + 3, j, transposed)
+                if a0 != 0.0 or a1 != 0.0 or a2 != 0.0 or a3 != 0.0:
+                    x0 = X[j]
+                    for p in range(p0, p1):
+                        u0 = x0[p]
+                        y0[p] += a0 * u0
+                        y1[p] += a1 * u0
+                        y2[p] += a2 * u0
+                        y3[p] += a3 * u0
+                j += 1
+            elif terms == 4:
+                a00, a01, a02, a03 = _entry(A, i, j, transposed), _entry(A, i, j + 1, transposed), \
+                    _entry(A, i, j + 2, transposed), _entry(A, i, j + 3, transposed)
+                if a00 != 0.0 or a01 != 0.0 or a02 != 0.0 or a03 != 0.0:
+                    x0, x1, x2, x3 = X[j], X[j + 1], X[j + 2], X[j + 3]
+                    for p in range(p0, p1):
+                        y0[p] = y0[p] + a00 * x0[p] + a01 * x1[p] + a02 * x2[p] + a03 * x3[p]
+                j += 4
+            else:
+                a0 = _entry(A, i, j, transposed)
+                if a0 != 0.0:
+                    x0 = X[j]
+                    for p in range(p0, p1):
+                        y0[p] += a0 * x0[p]
+                j += 1
+        i += 4 if four else 1
+
+
 SMALL_BATCH = 8   # below this many profiles a small matrix product runs its sum innermost, else its profiles
 
 
@@ -422,16 +501,7 @@ def product(A, X, Y, p0, p1, accumulate):
                     s += A[i, j] * X[j, p]
                 Y[i, p] = s
     else:
-        if not accumulate:
-            for i in range(n):
-                for p in range(p0, p1):
-                    Y[i, p] = 0.0
-        for i in range(n):
-            for j in range(k):
-                a = A[i, j]
-                if a != 0.0:
-                    for p in range(p0, p1):
-                        Y[i, p] += a * X[j, p]
+        _batch_product(A, X, Y, p0, p1, accumulate, False)
 
 
 @njit(cache=True, fastmath=FAST_MATH)
@@ -450,12 +520,7 @@ def accumulate_transposed(AT, X, Y, p0, p1):
                 for m in range(n):
                     Y[m, p] += row[m] * x
     else:
-        for m in range(n):
-            for j in range(k):
-                a = AT[j, m]
-                if a != 0.0:
-                    for p in range(p0, p1):
-                        Y[m, p] += a * X[j, p]
+        _batch_product(AT, X, Y, p0, p1, True, True)
 
 
 @njit(cache=True, fastmath=FAST_MATH)
@@ -507,11 +572,12 @@ def product_pair(A, X1, Y1, X2, Y2, p0, p1):
 
 @njit(cache=True, fastmath=FAST_MATH)
 def coupled_step(p0, p1, t, coupled, scheme, deck, axles, path, heights, slopes, state, new_bridge, new_vehicle,
-                 g, w):
+                 g, w, eta_out):
     """The step t → t+1 of the module docstring for profiles ``p0 .. p1-1``, each with its contact set.
 
     Reads the states at t (``state``) and the step's geometry ``g`` (:func:`step_geometry`); writes the
-    states at t+1 into ``new_bridge`` (3, n_modes, n_p) and ``new_vehicle`` (3, n_v, n_p) and, into ``w``,
+    states at t+1 into ``new_bridge`` (3, n_modes, n_p) and ``new_vehicle`` (3, n_v, n_p), the new ``η`` also
+    into ``eta_out`` (n_modes, ≥ n_p: the step's row of the outputs, written in the same pass) and, into ``w``,
     the θ-point tyre forces ``F`` and the end-of-step tyre forces ``F1`` (N; for a tyre out of contact
     the force it would have), compressions ``delta`` (m), road heights ``r1`` (m) and forces ``q1``
     (N) and deck displacements under the tyres ``w_deck`` (m), all (n_axles, n_p). ``coupled`` False:
@@ -624,7 +690,9 @@ def coupled_step(p0, p1, t, coupled, scheme, deck, axles, path, heights, slopes,
         for mode in range(n_modes):
             for p in range(p0, p1):
                 x, u, v, a = xs[mode, p], bridge[0, mode, p], bridge[1, mode, p], bridge[2, mode, p]
-                new_bridge[0, mode, p] = L0[0] * x + L1[0, 0] * u + L1[0, 1] * v + L1[0, 2] * a
+                eta_new = L0[0] * x + L1[0, 0] * u + L1[0, 1] * v + L1[0, 2] * a
+                new_bridge[0, mode, p] = eta_new
+                eta_out[mode, p] = eta_new
                 new_bridge[1, mode, p] = L0[1] * x + L1[1, 0] * u + L1[1, 1] * v + L1[1, 2] * a
                 new_bridge[2, mode, p] = L0[2] * x + L1[2, 0] * u + L1[2, 1] * v + L1[2, 2] * a
     if dynamic:
@@ -699,7 +767,7 @@ def _residual_here(R, F1, on, i, p):
 
 @njit(cache=True)
 def _settle_contact(p, t, coupled, scheme, deck, axles, path, heights, slopes, state, new_bridge, new_vehicle,
-                    g, w):
+                    g, w, eta_out):
     """Repeat profile ``p``'s step until its contact set is the one its end-of-step forces and gaps give
     (a tyre is in contact when both its force and its compression are ≥ 0). Returns True if it settled.
 
@@ -724,12 +792,12 @@ def _settle_contact(p, t, coupled, scheme, deck, axles, path, heights, slopes, s
         if not changed:
             return True
         coupled_step(p, p + uint64(1), t, coupled, scheme, deck, axles, path, heights, slopes, state, new_bridge,
-                     new_vehicle, g, w)
+                     new_vehicle, g, w, eta_out)
     for i in range(n_axles):
         if ever_off[i] != 0.0:
             on[i, p] = 0.0
     coupled_step(p, p + uint64(1), t, coupled, scheme, deck, axles, path, heights, slopes, state, new_bridge, new_vehicle,
-                 g, w)
+                 g, w, eta_out)
     return False
 
 
@@ -749,7 +817,7 @@ def advance(t0, t1, scheme, deck, axles, path, heights, slopes, state, spare_bri
     """
     bridge, vehicle, contact, q = state
     eta, eta_rate, forces, theta_forces, start_loads, out_vehicle, out_rate, out_contact, compression, road, \
-        deck_out, elements, shapes, unsettled = out
+        deck_out, elements, shapes, unsettled, _ = out
     element, shape, psi, psi0 = g.element, g.shape, g.psi, g.psi0
     F1, delta, r1, q1, w_deck, F = w.F1, w.delta, w.r1, w.q1, w.w_deck, w.F
     X, first_coupled = path.X, path.first_coupled
@@ -771,28 +839,26 @@ def advance(t0, t1, scheme, deck, axles, path, heights, slopes, state, spare_bri
                     psi0[i, mode] = psi[i, mode]
             step_geometry(X[t + 1], scheme, deck, axles, g)
         current = State(current_bridge, current_vehicle, contact, q)
+        row = t - t0
+        eta_out = eta[row]
         if one:
             coupled_step(uint64(0), uint64(1), t, coupled, scheme, deck, axles, path, heights, slopes, current,
-                         next_bridge, next_vehicle, g, w)
+                         next_bridge, next_vehicle, g, w, eta_out)
         else:
             coupled_step(uint64(0), n_p, t, coupled, scheme, deck, axles, path, heights, slopes, current, next_bridge,
-                         next_vehicle, g, w)
+                         next_vehicle, g, w, eta_out)
         if unilateral and dynamic:
             for p in range(n_p):
                 if not _settle_contact(p, t, coupled, scheme, deck, axles, path, heights, slopes, current,
-                                       next_bridge, next_vehicle, g, w):
+                                       next_bridge, next_vehicle, g, w, eta_out):
                     unsettled[p] += 1
         current_bridge, next_bridge = next_bridge, current_bridge
         current_vehicle, next_vehicle = next_vehicle, current_vehicle
-        # outputs at the step's end (before the deck only the vehicle's: the bridge is at rest)
-        row = t - t0
+        # outputs at the step's end (before the deck only the vehicle's: the bridge is at rest; η is written by the step)
         for i in range(n_axles):
             for p in range(n_p):
                 forces[row, i, p] = F1[i, p] if contact[i, p] != 0.0 else 0.0
         if coupled:
-            for mode in range(n_modes):
-                for p in range(n_p):
-                    eta[mode, row, p] = current_bridge[0, mode, p]
             for i in range(n_axles):
                 static = P[i]
                 for p in range(n_p):
@@ -809,7 +875,7 @@ def advance(t0, t1, scheme, deck, axles, path, heights, slopes, state, spare_bri
             if coupled:
                 for mode in range(n_modes):
                     for p in range(n_p):
-                        eta_rate[mode, row, p] = current_bridge[1, mode, p]
+                        eta_rate[row, mode, p] = current_bridge[1, mode, p]
             for d in range(n_v):
                 for p in range(n_p):
                     out_vehicle[row, d, p] = current_vehicle[0, d, p]

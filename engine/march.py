@@ -28,6 +28,17 @@ from .vehicle import Vehicle
 
 CONTACT_MODELS = ("bilateral", "unilateral")
 BLOCK_VALUES = 16384  # step × profile entries per block (measured: larger blocks spend less time in Python)
+PRODUCT_COLUMNS = 8   # the reducers' matrix products get their profile columns padded to a multiple of this
+
+
+def padded_columns(n_p: int) -> int:
+    """``n_p`` rounded up to a multiple of :data:`PRODUCT_COLUMNS`: the profile columns of the reducers'
+    matrix products (:func:`engine.reducers.envelope_buffers`), whose extra columns stay zero. BLAS sums a
+    column of a product in an order that may depend on the number of columns left over after its blocks of
+    8 (measured with OpenBLAS's Sandy Bridge, Haswell and Skylake-X kernels, from 24 modes on), so that
+    without padding a profile's moments would depend on its batch in the last bit
+    (tests/test_solver_paths.py checks that they do not)."""
+    return -(-max(n_p, 1) // PRODUCT_COLUMNS) * PRODUCT_COLUMNS
 
 
 def check_contact(contact: str) -> str:
@@ -168,13 +179,14 @@ def _kernel_inputs(c: Crossing):
 
 
 def _outputs(n: int, n_p: int, n_modes: int, n_axles: int, n_v: int, histories: bool):
-    full = n if histories else 0
+    full, n_c = (n if histories else 0), padded_columns(n_p)
+    loads = np.zeros((n, 2 * n_axles, n_c))
     return kernel.Outputs(
-        np.zeros((n_modes, n, n_p)), np.zeros((n_modes, full, n_p)), np.zeros((n, n_axles, n_p)),
-        np.zeros((n, n_axles, n_p)), np.zeros((n, n_axles, n_p)),
+        np.zeros((n, n_modes, n_c)), np.zeros((full, n_modes, n_c)), np.zeros((n, n_axles, n_p)),
+        loads[:, :n_axles], loads[:, n_axles:],
         np.zeros((full, n_v, n_p)), np.zeros((full, n_v, n_p)), np.zeros((full, n_axles, n_p)),
         np.zeros((full, n_axles, n_p)), np.zeros((full, n_axles, n_p)), np.zeros((full, n_axles, n_p)),
-        np.full((n, n_axles), -1, dtype=np.int64), np.zeros((n, n_axles, 4)), np.zeros(n_p))
+        np.full((n, n_axles), -1, dtype=np.int64), np.zeros((n, n_axles, 4)), np.zeros(n_p), loads)
 
 
 def march(c: Crossing, reducer, contact: str = "bilateral", entry: np.ndarray | None = None,

@@ -16,7 +16,7 @@ import numpy as np
 from numba import njit, uint64
 
 from . import kernel
-from .march import Crossing, start_forces
+from .march import Crossing, padded_columns, start_forces
 
 FAST_MATH = kernel.FAST_MATH
 
@@ -60,8 +60,9 @@ class Residual:
     def add(self, out, k: int, n: int, total: np.ndarray, first: int) -> None:
         """Step through rows ``k .. n-1`` of a block ``out`` (:data:`engine.kernel.Outputs`), adding the
         residual to the histories ``total`` (n_p, n_t, n_nodes) at time indices ``first ..``."""
-        _residual_step(out.elements[k:n], out.shapes[k:n], self.table, out.theta_forces[k:n], out.start_loads[k:n],
-                       self.coef, self.state, self.lines, total, first, self.load)
+        n_p = total.shape[0]                                      # the outputs' padding columns are not read
+        _residual_step(out.elements[k:n], out.shapes[k:n], self.table, out.theta_forces[k:n, :, :n_p],
+                       out.start_loads[k:n, :, :n_p], self.coef, self.state, self.lines, total, first, self.load)
 
 
 @njit(cache=True, fastmath=FAST_MATH, inline="always")
@@ -182,7 +183,7 @@ class Histories:
         if k < n:                                                           # kept modes, straight into the histories
             first, last = row + k, row + n
             for p in range(self.moments.shape[0]):
-                eta = out.eta[:, k:n, p].T                                  # (n - k, n_modes)
+                eta = out.eta[k:n, :, p]                                    # (n - k, n_modes)
                 np.matmul(eta, b.moment_modes.T, out=self.moments[p, first:last])
                 np.matmul(eta, b.deflection_modes.T, out=self.deflection[p, first:last])
                 np.matmul(eta, b.shear_modes.T, out=self.shears[p, first:last])
@@ -286,7 +287,7 @@ class MomentEnvelope:
         if n_shear:
             self._quantities.append((self._shear_modes, self._shear_high, self._shear_low, self.residual[2],
                                      self.scales, self._scaled_shear_high, self._scaled_shear_low))
-        self._quantities = [q + (envelope_buffers(b.n_modes, n_axles, q[0].shape[0], n_p),) for q in self._quantities]
+        self._quantities = [q + (envelope_buffers(n_axles, q[0].shape[0], n_p),) for q in self._quantities]
 
     def _residual(self, c: Crossing, table: np.ndarray | None, state, t0: int) -> Residual:
         """The residual of one quantity (``table`` (2·n_nodes, n_out)); without residual modes empty tables, never read."""
@@ -307,8 +308,8 @@ class MomentEnvelope:
             return
         for modes, high, low, residual, scales, scaled_high, scaled_low, buffers in self._quantities:
             _envelope_block(out.eta, k, n, modes, not b.complete, out.elements, out.shapes, residual.table,
-                            out.theta_forces, out.start_loads, residual.coef, residual.state, residual.lines,
-                            high, low, scales, scaled_high, scaled_low, buffers)
+                            out.loads, residual.coef, residual.state, residual.lines, high, low, scales, scaled_high,
+                            scaled_low, buffers)
 
     @property
     def moment_max(self) -> np.ndarray:
@@ -351,33 +352,26 @@ class MomentEnvelope:
         return self._scaled_low.transpose(0, 2, 1)
 
 
-EnvelopeBuffers = namedtuple("EnvelopeBuffers", "kept loads weights lines modal residual")
-"""Scratch of :func:`_envelope_block` for one quantity (profile index last): ``kept`` (n_modes, n_p) the kept
-modes' state of a step, ``loads`` (2·n_axles, n_p) its θ-point tyre forces and kept start loads, ``weights``
-(n_nodes, 2·n_axles) and ``lines`` (n_axles, n_nodes) the residual's influence coefficients, ``modal`` and
-``residual`` (n_nodes, n_p) the kept modes' response and the residual's static load at every node."""
+EnvelopeBuffers = namedtuple("EnvelopeBuffers", "weights lines modal residual")
+"""Scratch of :func:`_envelope_block` for one quantity (profile index last): ``weights`` (n_nodes, 2·n_axles)
+and ``lines`` (n_axles, n_nodes) the residual's influence coefficients, ``modal`` and ``residual``
+(n_nodes, n_c) the kept modes' response and the residual's static load at every node."""
 
 
-PRODUCT_COLUMNS = 8   # the products' profile columns are padded to a multiple of this (see envelope_buffers)
-
-
-def envelope_buffers(n_modes: int, n_axles: int, n_nodes: int, n_p: int) -> EnvelopeBuffers:
-    """Zeroed :data:`EnvelopeBuffers` whose profile columns are padded with zeros to a multiple of
-    :data:`PRODUCT_COLUMNS`: BLAS sums a column of a product in an order that may depend on the
-    number of columns left over after its blocks of 8 (measured with OpenBLAS's Sandy Bridge, Haswell
-    and Skylake-X kernels, from 24 modes on), so that without padding a profile's moments would
-    depend on its batch in the last bit (tests/test_solver_paths.py checks that they do not)."""
-    padded = -(-max(n_p, 1) // PRODUCT_COLUMNS) * PRODUCT_COLUMNS
-    return EnvelopeBuffers(np.zeros((n_modes, padded)), np.zeros((2 * n_axles, padded)),
-                           np.zeros((n_nodes, 2 * n_axles)), np.zeros((n_axles, n_nodes)), np.zeros((n_nodes, padded)),
-                           np.zeros((n_nodes, padded)))
+def envelope_buffers(n_axles: int, n_nodes: int, n_p: int) -> EnvelopeBuffers:
+    """Zeroed :data:`EnvelopeBuffers` with the march's padded profile columns
+    (:func:`engine.march.padded_columns`: a profile's moments do not depend on its batch)."""
+    n_c = padded_columns(n_p)
+    return EnvelopeBuffers(np.zeros((n_nodes, 2 * n_axles)), np.zeros((n_axles, n_nodes)), np.zeros((n_nodes, n_c)),
+                           np.zeros((n_nodes, n_c)))
 
 
 @njit(cache=True, nogil=True, fastmath=FAST_MATH)     # with reference counting: np.dot returns its output
-def _envelope_block(eta, k, n, modes, has_residual, elements, shapes, table, theta_forces, start_loads, coef,
-                    state, lines0, high, low, scales, scaled_high, scaled_low, buffers):
+def _envelope_block(eta, k, n, modes, has_residual, elements, shapes, table, step_loads, coef, state, lines0, high,
+                    low, scales, scaled_high, scaled_low, buffers):
     """``high``/``low`` (n_nodes, n_p) ← max/min over rows ``k .. n-1`` of the block of the nodal total
-    ``modes @ η`` (``modes`` (n_nodes, n_modes) C array, ``η`` = ``eta`` (n_modes, B, n_p)) plus, with
+    ``modes @ η`` (``modes`` (n_nodes, n_modes) C array, ``η`` = ``eta`` (B, n_modes, n_c), ``step_loads`` the
+    block's :data:`engine.kernel.Outputs` ``loads`` (B, 2 n_axles, n_c), zero past the n_p profiles) plus, with
     ``has_residual``, the residual (the step of :class:`Residual`; ``lines0`` the lines at row k's start,
     left at the last row's end). For every row c of ``scales`` (n_scaled, n_ref):
     ``scaled_high/low[c]`` (n_nodes, n_ref) ← the same of ``m0 + s (value − m0)``, ``m0`` the last
@@ -397,15 +391,12 @@ def _envelope_block(eta, k, n, modes, has_residual, elements, shapes, table, the
     m00, m01, m02 = coef[10] + b0 * tau * c0, coef[11] + b0 * tau * c1, coef[12] + b0 * tau * c2
     m10, m11, m12 = coef[13] + b1 * tau * c0, coef[14] + b1 * tau * c1, coef[15] + b1 * tau * c2
     m20, m21, m22 = coef[16] + b2 * tau * c0, coef[17] + b2 * tau * c1, coef[18] + b2 * tau * c2
-    kept, loads, weights, lines, modal, residual = buffers
-    n_modes, _, n_p = eta.shape                                      # the buffers' columns past n_p stay zero
-    n_nodes, n_axles = modes.shape[0], theta_forces.shape[1]
+    weights, lines, modal, residual = buffers
+    n_nodes, n_p = high.shape
+    n_axles = step_loads.shape[1] // 2
     n_scaled, n_ref = scales.shape
     for t in range(k, n):
-        for m in range(n_modes):
-            for p in range(n_p):
-                kept[m, p] = eta[m, t, p]
-        np.dot(modes, kept, modal)                                   # the kept modes' response
+        np.dot(modes, eta[t], modal)                                 # the kept modes' response
         if has_residual:
             kernel.residual_lines(table, elements[t], shapes[t], lines)
             for node in range(n_nodes):
@@ -413,11 +404,7 @@ def _envelope_block(eta, k, n, modes, has_residual, elements, shapes, table, the
                     end = lines[i, node]
                     weights[node, i] = -end
                     weights[node, n_axles + i] = -(w0 * (lines0[i, node] - end))
-            for i in range(n_axles):
-                for p in range(n_p):
-                    loads[i, p] = theta_forces[t, i, p]
-                    loads[n_axles + i, p] = start_loads[t, i, p]
-            np.dot(weights, loads, residual)                         # the residual's static load S
+            np.dot(weights, step_loads[t], residual)                 # the residual's static load S
             for node in range(n_nodes):
                 u_, v_, a_, load, total = state[0, node], state[1, node], state[2, node], residual[node], modal[node]
                 hi, lo = high[node], low[node]
