@@ -20,7 +20,7 @@ import multiprocessing
 import os
 import re
 import signal
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Callable
 
 import numpy as np
@@ -244,11 +244,8 @@ def _run_local_pool(run: Callable, units, todo: list[int], workers: int, finishe
     with _single_threaded_blas():   # inherited by the workers spawned now, before they import numpy
         futures = {pool.submit(run, units[i]): i for i in todo}
     try:
-        pending = set(futures)
-        while pending:
-            complete, pending = wait(pending, return_when=FIRST_COMPLETED)
-            for future in sorted(complete, key=lambda f: futures[f]):
-                finished(futures[future], future.result())
+        for future in as_completed(futures):      # one waiter for all (a wait per result would watch every pending one)
+            finished(futures[future], future.result())
     except BaseException:
         for future in futures:
             future.cancel()

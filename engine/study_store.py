@@ -3,8 +3,9 @@
 A unit's file is ``<bridge>_<vehicle>_<classes>_<speed>kmh_<digest>.npz`` where ``digest``
 hashes every input of the unit (its scenario — bridge and vehicle parameters, speed, seed, approach,
 time step, integrator, modes, contact — the classes and the profile count), so a changed setting never reuses a stale
-file. Each file also holds those settings as JSON and a SHA-256 digest of the settings and of
-every array (name, dtype, shape, bytes); on load a file that is unreadable, truncated, of
+file. A file holds the unit's results as one array ``values`` (n_results, n_profiles), their names
+``__names__`` in its row order, the settings as JSON and a SHA-256 digest of the settings and of
+every result (name, dtype, shape, bytes); on load a file that is unreadable, truncated, of
 another dtype or shape, or whose digest does not match is *corrupt*: it is listed in
 :attr:`UnitStore.corrupt` and the unit is computed again (and its file replaced). Files are
 written to a temporary name in the same folder and renamed when complete (:func:`engine.files.atomic_write`),
@@ -25,6 +26,8 @@ from .files import atomic_write
 
 SETTINGS_KEY = "__settings__"
 DIGEST_KEY = "__digest__"
+NAMES_KEY = "__names__"
+VALUES_KEY = "values"     # four members, not one per result: a zip member costs more to write than its numbers
 
 
 def content_digest(settings_json: str, arrays: dict[str, np.ndarray]) -> str:
@@ -59,9 +62,8 @@ class UnitStore:
         self.folder.mkdir(parents=True, exist_ok=True)
         arrays = {name: np.asarray(value, dtype=float) for name, value in row.items()}
         settings = json.dumps(unit.settings(), sort_keys=True)
-        stored = dict(arrays)
-        stored[SETTINGS_KEY] = np.array(settings)
-        stored[DIGEST_KEY] = np.array(content_digest(settings, arrays))
+        stored = {VALUES_KEY: np.stack(list(arrays.values())), NAMES_KEY: np.array(list(arrays)),
+                  SETTINGS_KEY: np.array(settings), DIGEST_KEY: np.array(content_digest(settings, arrays))}
         return atomic_write(self.path(unit), lambda handle: np.savez(handle, **stored))
 
     def load(self, unit) -> dict[str, np.ndarray] | None:
@@ -84,7 +86,13 @@ class UnitStore:
                 if str(data[SETTINGS_KEY]) != settings:
                     return None
                 digest = str(data[DIGEST_KEY])
-                row = {name: data[name] for name in data.files if name not in (SETTINGS_KEY, DIGEST_KEY)}
+                if NAMES_KEY in data.files:
+                    names, values = [str(name) for name in data[NAMES_KEY]], data[VALUES_KEY]
+                    if values.ndim != 2 or len(values) != len(names):
+                        return None
+                    row = dict(zip(names, values))
+                else:                  # a store written before the results were one array: one member each
+                    row = {name: data[name] for name in data.files if name not in (SETTINGS_KEY, DIGEST_KEY)}
         except Exception:          # any unreadable file (bad zip, truncated, empty, not an npz) is corrupt
             return None
         if not row or any(v.dtype != np.float64 or v.shape != (unit.n_profiles,) for v in row.values()):

@@ -152,6 +152,35 @@ def test_resume_store_round_trip_is_bit_identical_and_keyed_by_every_setting(tmp
     assert settings["speed"] == 60 * KMH and settings["classes"] == ["A"] and settings["n_profiles"] == 3
 
 
+def test_a_unit_file_holds_its_results_as_one_array_and_a_store_of_one_member_per_result_still_resumes(tmp_path):
+    """The store writes a unit's results as one (n_results, n_profiles) array with their names; a store
+    written with one zip member per result (before) is read as it was: resumed, nothing recomputed."""
+    args = ("simply-supported-15", "2-axle", "A", [60.0, 90.0])
+    first = sweep(*args, store=tmp_path, **FAST)
+    for path in sorted(tmp_path.glob("*.npz")):
+        with np.load(path) as data:
+            assert sorted(data.files) == ["__digest__", "__names__", "__settings__", "values"]
+            names, values = list(data["__names__"]), data["values"]
+            assert values.shape == (len(names), FAST["n_profiles"]) and "A/DAF" in names
+            members = {str(n): values[k] for k, n in enumerate(names)}
+            members.update(__settings__=data["__settings__"], __digest__=data["__digest__"])
+        np.savez(path, **members)                      # the layout of one member per result
+    calls = []
+    resumed = sweep(*args, store=tmp_path, resume=True, progress=lambda unit, done, total: calls.append(done), **FAST)
+    assert calls == []
+    for name in first.factor_names:
+        np.testing.assert_array_equal(first.values[name], resumed.values[name])
+    with np.load(sorted(tmp_path.glob("*.npz"))[0]) as data:   # and such a file is checked as before
+        members = {k: data[k] for k in data.files}
+    members["A/DAF"] = members["A/DAF"] * 10.0
+    np.savez(sorted(tmp_path.glob("*.npz"))[0], **members)
+    store = UnitStore(tmp_path)
+    again = sweep(*args, store=store, resume=True, progress=lambda unit, done, total: calls.append(done), **FAST)
+    assert calls == [2] and len(store.corrupt) == 1 and store.corrupt[0] == sorted(tmp_path.glob("*.npz"))[0]
+    for name in first.factor_names:
+        np.testing.assert_array_equal(first.values[name], again.values[name])
+
+
 def test_study_groups_units_into_sweeps_and_exports_dataframes():
     import pandas as pd
     spec = StudySpec(bridges=("simply-supported-15",), vehicles=("2-axle", "moving-force"), classes=("A", "B"),

@@ -186,7 +186,8 @@ def test_sigint_leaves_no_partial_file_and_resume_gives_the_uninterrupted_number
     assert not [p for p in (out / "units").iterdir() if not p.name.endswith(".npz")]
     for path in saved:
         with np.load(path) as data:
-            assert data["A/DAF"].shape == (2,) and data["A/FDAF"].shape == (2,)
+            names = [str(name) for name in data["__names__"]]
+            assert {"A/DAF", "A/FDAF"} <= set(names) and data["values"].shape == (len(names), 2)
 
     resumed = subprocess.run(vbi("study", "--config", str(config), "--out", str(out), "--quiet", "--resume",
                                  "--json"), capture_output=True, text=True, env=env, timeout=TIMEOUT_S)
