@@ -234,6 +234,13 @@ class WorkUnit:
     def speed_kmh(self) -> float:
         return self.scenario.speed_kmh
 
+    @property
+    def affinity(self) -> tuple[Bridge, Vehicle]:
+        """Units with the same affinity share what a worker process builds once and keeps (the bridge's model
+        and static envelope, the vehicle's tables, the roads over their extent): local workers are given
+        them together (:func:`engine.study_exec.assign_units`)."""
+        return self.scenario.bridge, self.scenario.vehicle
+
     def settings(self) -> dict:
         """Every input of the unit as a JSON-ready dict (what its results depend on)."""
         data = dataclasses.asdict(self.scenario)

@@ -6,7 +6,9 @@ so the results do not depend on where or in which order units run. Local workers
 started with the ``spawn`` method and single-threaded BLAS (``OPENBLAS_NUM_THREADS`` etc.
 set to 1, as the command line does for itself); Dask's nanny starts its workers with the
 same settings by default. Units are handed out most expensive first (low speeds), which
-balances the workers.
+balances the workers; local workers each get the units of some of the (bridge, vehicle) pairs
+(:func:`assign_units`), so that each builds only their models and roads, and take the cheapest
+units of another's share when theirs runs out.
 
 Ctrl-C (``KeyboardInterrupt``) stops cleanly: local workers ignore SIGINT and are
 terminated by the parent, pending Dask tasks are cancelled, and every unit finished
@@ -15,12 +17,13 @@ before the interrupt is already saved in the store.
 
 from __future__ import annotations
 
+import collections
 import contextlib
 import multiprocessing
 import os
 import re
 import signal
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Callable
 
 import numpy as np
@@ -186,20 +189,27 @@ def _single_threaded_blas():
                 os.environ[name] = value
 
 
-def _new_pool(workers: int) -> ProcessPoolExecutor:
-    """A pool of spawned workers; they start as work is submitted (submit under :func:`_single_threaded_blas`)."""
-    return ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
-                               initializer=_worker_init)
+UNITS_AHEAD = 2   # units sent to a worker at a time: the next is waiting in its queue when one ends
 
 
-def _terminate(pool: ProcessPoolExecutor) -> None:
-    for process in list((getattr(pool, "_processes", None) or {}).values()):
-        with contextlib.suppress(Exception):
-            process.terminate()
-    pool.shutdown(wait=True, cancel_futures=True)
+def _new_pool(workers: int) -> list[ProcessPoolExecutor]:
+    """``workers`` spawned worker processes, each its own single-process pool, so that a unit can be sent
+    to a chosen one (:func:`_run_local_pool`); they start as work is submitted (submit under
+    :func:`_single_threaded_blas`)."""
+    context = multiprocessing.get_context("spawn")
+    return [ProcessPoolExecutor(max_workers=1, mp_context=context, initializer=_worker_init) for _ in range(workers)]
 
 
-_started: list = []   # [pool, workers] of start_workers, until execute takes it or stop_workers ends it
+def _terminate(pools: list[ProcessPoolExecutor]) -> None:
+    for pool in pools:
+        for process in list((getattr(pool, "_processes", None) or {}).values()):
+            with contextlib.suppress(Exception):
+                process.terminate()
+    for pool in pools:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+_started: list = []   # [pools, workers] of start_workers, until execute takes them or stop_workers ends them
 
 
 def start_workers(workers="auto") -> int:
@@ -213,45 +223,88 @@ def start_workers(workers="auto") -> int:
         return 0
     from .warmup import warm_up
 
-    pool = _new_pool(n)
+    pools = _new_pool(n)
     with _single_threaded_blas():   # inherited by the spawned workers before they import numpy
-        for _ in range(n):          # one each: every worker is spawned and loads the kernel now
+        for pool in pools:          # every worker is spawned and loads the kernel now
             pool.submit(warm_up, "all")
-    _started[:] = [pool, n]
+    _started[:] = [pools, n]
     return n
 
 
 def stop_workers() -> None:
     """End the workers of :func:`start_workers` that no job has taken (at once: they hold no results)."""
     if _started:
-        pool = _started[0]
+        pools = _started[0]
         _started.clear()
-        _terminate(pool)
+        _terminate(pools)
 
 
-def _pool(workers: int) -> ProcessPoolExecutor:
-    """The workers started ahead if there are as many, else a new pool (the others are ended)."""
+def _pool(workers: int) -> list[ProcessPoolExecutor]:
+    """The workers started ahead if there are as many, else new ones (the others are ended)."""
     if _started and _started[1] == workers:
-        pool = _started[0]
+        pools = _started[0]
         _started.clear()
-        return pool
+        return pools
     stop_workers()
     return _new_pool(workers)
 
 
+def assign_units(units, todo: list[int], workers: int) -> list[list[int]]:
+    """Each worker's share of the units ``todo`` (indices into ``units``), most expensive first.
+
+    Units with the same ``affinity`` (a study's: its bridge and vehicle, whose model, roads and
+    tables a worker builds once) go to one worker: the groups, largest total ``cost`` first, each to
+    the worker with the least cost so far. A worker that runs out takes the cheapest units left to
+    another (:func:`_run_local_pool`), so the shares need not balance exactly.
+    """
+    groups: dict = {}
+    for i in todo:
+        groups.setdefault(getattr(units[i], "affinity", None), []).append(i)
+    shares: list[list[int]] = [[] for _ in range(workers)]
+    load = [0.0] * workers
+    for group in sorted(groups.values(), key=lambda g: -sum(units[i].cost for i in g)):
+        k = load.index(min(load))
+        shares[k].extend(group)
+        load[k] += sum(units[i].cost for i in group)
+    return [sorted(share, key=lambda i: -units[i].cost) for share in shares]
+
+
 def _run_local_pool(run: Callable, units, todo: list[int], workers: int, finished: Callable) -> None:
-    pool = _pool(workers)
-    with _single_threaded_blas():   # inherited by the workers spawned now, before they import numpy
-        futures = {pool.submit(run, units[i]): i for i in todo}
+    pools = _pool(workers)
+    shares = [collections.deque(share) for share in assign_units(units, todo, len(pools))]
+    running: dict = {}                       # future → (worker, unit index)
+
+    def send(k: int) -> None:
+        """The next unit of worker ``k``'s share, or else the cheapest left in the largest other share."""
+        share = shares[k]
+        if share:
+            i = share.popleft()
+        else:
+            largest = max(shares, key=lambda other: sum(units[j].cost for j in other))
+            if not largest:
+                return
+            i = largest.pop()
+        with _single_threaded_blas():        # inherited by a worker spawned now, before it imports numpy
+            running[pools[k].submit(run, units[i])] = (k, i)
+
     try:
-        for future in as_completed(futures):      # one waiter for all (a wait per result would watch every pending one)
-            finished(futures[future], future.result())
+        for k in range(len(pools)):
+            for _ in range(UNITS_AHEAD):
+                send(k)
+        while running:
+            complete, _ = wait(running, return_when=FIRST_COMPLETED)
+            for future in sorted(complete, key=lambda f: running[f][1]):
+                k, i = running.pop(future)
+                row = future.result()
+                send(k)                      # before the result is saved: the worker does not wait for it
+                finished(i, row)
     except BaseException:
-        for future in futures:
+        for future in running:
             future.cancel()
-        _terminate(pool)
+        _terminate(pools)
         raise
-    pool.shutdown(wait=True)
+    for pool in pools:
+        pool.shutdown(wait=True)
 
 
 # ---------------------------------------------------------------------------

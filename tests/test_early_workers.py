@@ -59,7 +59,7 @@ def test_a_study_runs_on_the_workers_started_ahead_with_the_same_numbers(monkeyp
 
     monkeypatch.setattr(study_exec, "_new_pool", no_new_pool)
     ahead = run_study(_small_study(), workers=2)
-    assert study_exec._started == [] and started._shutdown_thread
+    assert study_exec._started == [] and len(started) == 2 and all(pool._shutdown_thread for pool in started)
     for key, sweep in alone.sweeps.items():
         for name, values in sweep.values.items():
             np.testing.assert_array_equal(ahead.sweeps[key].values[name], values, err_msg=name)
@@ -67,17 +67,18 @@ def test_a_study_runs_on_the_workers_started_ahead_with_the_same_numbers(monkeyp
 
 def test_workers_no_job_takes_are_ended():
     assert study_exec.start_workers(2) == 2
-    processes = list(study_exec._started[0]._processes.values())
+    processes = [p for pool in study_exec._started[0] for p in pool._processes.values()]
     assert len(processes) == 2
     study_exec.stop_workers()
     assert study_exec._started == [] and not any(p.is_alive() for p in processes)
-    assert study_exec.start_workers(2) == 2                       # a job with another count: a new pool
-    processes = list(study_exec._started[0]._processes.values())
-    pool = study_exec._pool(3)
+    assert study_exec.start_workers(2) == 2                       # a job with another count: new workers
+    processes = [p for pool in study_exec._started[0] for p in pool._processes.values()]
+    pools = study_exec._pool(3)
     try:
-        assert study_exec._started == [] and not any(p.is_alive() for p in processes)
+        assert study_exec._started == [] and not any(p.is_alive() for p in processes) and len(pools) == 3
     finally:
-        pool.shutdown()
+        for pool in pools:
+            pool.shutdown()
 
 
 def test_bad_input_with_early_workers_is_one_line_exit_2_and_nothing_written(tmp_path):
