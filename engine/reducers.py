@@ -256,44 +256,37 @@ class MomentEnvelope:
     def start(self, c: Crossing, state, t0: int) -> None:
         n_p, n_nodes = state.contact.shape[1], c.basis.model.n_nodes
         self.c = c
-        self._high = np.zeros((n_nodes, n_p))
-        self._low = np.zeros((n_nodes, n_p))
-        self._deflection_high = np.zeros((n_nodes, n_p))
-        self._deflection_low = np.zeros((n_nodes, n_p))
         self._contact_low = start_forces(c, state) * state.contact
         n_scaled, n_ref = self.scales.shape
         if n_scaled and n_ref >= n_p:
             raise ValueError("MomentEnvelope: scaled roads need the smooth road as the march's last profile")
-        self._scaled_high = np.zeros((n_scaled, n_nodes, n_ref))
-        self._scaled_low = np.zeros((n_scaled, n_nodes, n_ref))
-        n_shear = len(self.shear_nodes)
-        self._shear_high, self._shear_low = np.zeros((n_shear, n_p)), np.zeros((n_shear, n_p))
-        self._scaled_shear_high = np.zeros((n_scaled, n_shear, n_ref))
-        self._scaled_shear_low = np.zeros((n_scaled, n_shear, n_ref))
-        b = c.basis
-        self._shear_modes = np.ascontiguousarray(b.shear_modes[self.shear_nodes])
-        shear_table = np.ascontiguousarray(b.residual_shears[:, self.shear_nodes]) if not b.complete else None
-        self.residual = (self._residual(c, b.residual_moments, state, t0),
-                         self._residual(c, b.residual_deflections, state, t0),
-                         self._residual(c, shear_table, state, t0))
+        b, n_axles, n_shear = c.basis, len(c.tables.P), len(self.shear_nodes)
+        # the moments at every node and the shears at the shear nodes are one quantity (rows n_nodes ..): one pass
+        # and its two products per step for both (measured: a separate pass for four shear nodes cost half as much
+        # as the 61 nodes' moments, mostly in its calls and loops' set-up)
+        rows = n_nodes + n_shear
+        high, low = np.zeros((rows, n_p)), np.zeros((rows, n_p))
+        scaled_high, scaled_low = np.zeros((n_scaled, rows, n_ref)), np.zeros((n_scaled, rows, n_ref))
+        self._high, self._shear_high, self._low, self._shear_low = high[:n_nodes], high[n_nodes:], low[:n_nodes], low[n_nodes:]
+        self._scaled_high, self._scaled_shear_high = scaled_high[:, :n_nodes], scaled_high[:, n_nodes:]
+        self._scaled_low, self._scaled_shear_low = scaled_low[:, :n_nodes], scaled_low[:, n_nodes:]
+        modes = np.ascontiguousarray(np.vstack([b.moment_modes, b.shear_modes[self.shear_nodes]]))
+        table = None if b.complete else np.ascontiguousarray(
+            np.hstack([b.residual_moments, b.residual_shears[:, self.shear_nodes]]))
         # (modes, high, low, residual, scales, scaled high, scaled low, buffers) of every quantity kept
-        n_axles = len(c.tables.P)
-        self._quantities = [(np.ascontiguousarray(b.moment_modes), self._high, self._low, self.residual[0],
-                             self.scales, self._scaled_high, self._scaled_low)]
+        self._quantities = [(modes, high, low, self._residual(c, table, rows, state, t0), self.scales, scaled_high,
+                             scaled_low)]
+        self._deflection_high, self._deflection_low = np.zeros((n_nodes, n_p)), np.zeros((n_nodes, n_p))
         if self.deflections:
             self._quantities.append((np.ascontiguousarray(b.deflection_modes), self._deflection_high,
-                                     self._deflection_low, self.residual[1], np.zeros((0, 0)), self._scaled_high,
-                                     self._scaled_low))
-        if n_shear:
-            self._quantities.append((self._shear_modes, self._shear_high, self._shear_low, self.residual[2],
-                                     self.scales, self._scaled_shear_high, self._scaled_shear_low))
+                                     self._deflection_low, self._residual(c, b.residual_deflections, n_nodes, state, t0),
+                                     np.zeros((0, 0)), scaled_high, scaled_low))
         self._quantities = [q + (envelope_buffers(n_axles, q[0].shape[0], n_p),) for q in self._quantities]
 
-    def _residual(self, c: Crossing, table: np.ndarray | None, state, t0: int) -> Residual:
+    def _residual(self, c: Crossing, table: np.ndarray | None, n_out: int, state, t0: int) -> Residual:
         """The residual of one quantity (``table`` (2·n_nodes, n_out)); without residual modes empty tables, never read."""
         if not c.basis.complete:
             return Residual(c, table, state, t0)
-        n_out = c.basis.model.n_nodes
         none = Residual.__new__(Residual)
         none.table, none.coef = np.zeros((0, n_out)), np.zeros(19)
         none.state, none.lines = np.zeros((3, n_out, state.contact.shape[1])), np.zeros((len(c.tables.P), n_out))
