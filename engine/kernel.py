@@ -99,8 +99,8 @@ Outputs = namedtuple("Outputs", "eta eta_rate forces theta_forces start_loads ve
 """One entry per step end of a block of B steps, profile index last: ``eta``, ``eta_rate`` (B, n_modes, n_c);
 ``forces`` (N), ``contact``, ``compression`` (m), ``road`` (m), ``deck`` (deck displacement under the tyre, m)
 (B, n_axles, n_p); ``loads`` (B, 2 n_axles, n_c): the θ-point tyre forces ``theta_forces`` (N) and the loads
-kept at the step's start position ``start_loads`` (N, ``P + q⁰`` in contact) are its two halves (views,
-(B, n_axles, n_c)). ``n_c ≥ n_p``: the columns past the profiles stay zero, so that a step's ``eta[t]`` and
+kept at the step's start position ``start_loads`` (N, ``P + q⁰`` in contact) are its even and odd rows (views,
+(B, n_axles, n_c): an axle's two loads side by side). ``n_c ≥ n_p``: the columns past the profiles stay zero, so that a step's ``eta[t]`` and
 ``loads[t]`` are the padded operands of the reducers' matrix products; ``vehicle``, ``vehicle_rate``
 (B, n_v, n_p); the element under each axle ``elements`` (B, n_axles; -1 off the deck) and its
 Hermite values ``shapes`` (B, n_axles, 4), from which the residual influence lines follow

@@ -183,7 +183,7 @@ def _outputs(n: int, n_p: int, n_modes: int, n_axles: int, n_v: int, histories: 
     loads = np.zeros((n, 2 * n_axles, n_c))
     return kernel.Outputs(
         np.zeros((n, n_modes, n_c)), np.zeros((full, n_modes, n_c)), np.zeros((n, n_axles, n_p)),
-        loads[:, :n_axles], loads[:, n_axles:],
+        loads[:, 0::2], loads[:, 1::2],
         np.zeros((full, n_v, n_p)), np.zeros((full, n_v, n_p)), np.zeros((full, n_axles, n_p)),
         np.zeros((full, n_axles, n_p)), np.zeros((full, n_axles, n_p)), np.zeros((full, n_axles, n_p)),
         np.full((n, n_axles), -1, dtype=np.int64), np.zeros((n, n_axles, 4)), np.zeros(n_p), loads)

@@ -346,16 +346,17 @@ class MomentEnvelope:
 
 
 EnvelopeBuffers = namedtuple("EnvelopeBuffers", "weights lines modal residual")
-"""Scratch of :func:`_envelope_block` for one quantity (profile index last): ``weights`` (n_nodes, 2·n_axles)
-and ``lines`` (n_axles, n_nodes) the residual's influence coefficients, ``modal`` and ``residual``
-(n_nodes, n_c) the kept modes' response and the residual's static load at every node."""
+"""Scratch of :func:`_envelope_block` for one quantity (profile index last): ``weights`` (n_nodes·2·n_axles,: a
+step's (n_nodes, 2·n_loaded) matrix is its start) and ``lines`` (n_axles, n_nodes) the residual's influence
+coefficients, ``modal`` and ``residual`` (n_nodes, n_c) the kept modes' response and the residual's static load
+at every node."""
 
 
 def envelope_buffers(n_axles: int, n_nodes: int, n_p: int) -> EnvelopeBuffers:
     """Zeroed :data:`EnvelopeBuffers` with the march's padded profile columns
     (:func:`engine.march.padded_columns`: a profile's moments do not depend on its batch)."""
     n_c = padded_columns(n_p)
-    return EnvelopeBuffers(np.zeros((n_nodes, 2 * n_axles)), np.zeros((n_axles, n_nodes)), np.zeros((n_nodes, n_c)),
+    return EnvelopeBuffers(np.zeros(n_nodes * 2 * n_axles), np.zeros((n_axles, n_nodes)), np.zeros((n_nodes, n_c)),
                            np.zeros((n_nodes, n_c)))
 
 
@@ -364,16 +365,18 @@ def _envelope_block(eta, k, n, modes, has_residual, elements, shapes, table, ste
                     low, scales, scaled_high, scaled_low, buffers):
     """``high``/``low`` (n_nodes, n_p) ← max/min over rows ``k .. n-1`` of the block of the nodal total
     ``modes @ η`` (``modes`` (n_nodes, n_modes) C array, ``η`` = ``eta`` (B, n_modes, n_c), ``step_loads`` the
-    block's :data:`engine.kernel.Outputs` ``loads`` (B, 2 n_axles, n_c), zero past the n_p profiles) plus, with
+    block's :data:`engine.kernel.Outputs` ``loads`` (B, 2 n_axles, n_c): axle i's θ-point force and start load in
+    rows 2i and 2i + 1, zero past the n_p profiles) plus, with
     ``has_residual``, the residual (the step of :class:`Residual`; ``lines0`` the lines at row k's start,
     left at the last row's end). For every row c of ``scales`` (n_scaled, n_ref):
     ``scaled_high/low[c]`` (n_nodes, n_ref) ← the same of ``m0 + s (value − m0)``, ``m0`` the last
     profile's total (see :class:`MomentEnvelope`). ``buffers``: :func:`envelope_buffers`.
 
     A step is two matrix products by BLAS — the kept modes' response ``modes @ η_t`` and the
-    residual's static load ``S = W_t @ [F_θ; L]`` (``W_t = [−lines | −w0 (lines⁰ − lines)]ᵀ``, the
-    influence lines of :class:`Residual` at the step's end and start) — and one pass over nodes and
-    profiles for the residual's state, the total and its extremes (measured: 1.2–1.3× faster than
+    residual's static load ``S = W_t @ [F_θ; L]`` (``W_t``'s columns ``−lines_i`` and ``−w0 (lines⁰_i − lines_i)``,
+    the influence lines of :class:`Residual` at the step's end and start, for the axles from the first to
+    the last one on the deck at the step's start or end: the others' columns are zero) — and one pass over
+    nodes and profiles for the residual's state, the total and its extremes (measured: 1.2–1.3× faster than
     sums over modes and axles node by node, whose short loops set the pace).
     """
     w0, k1, tau = coef[0], coef[2], coef[3]
@@ -392,12 +395,20 @@ def _envelope_block(eta, k, n, modes, has_residual, elements, shapes, table, ste
         np.dot(modes, eta[t], modal)                                 # the kept modes' response
         if has_residual:
             kernel.residual_lines(table, elements[t], shapes[t], lines)
-            for node in range(n_nodes):
-                for i in range(n_axles):
-                    end = lines[i, node]
-                    weights[node, i] = -end
-                    weights[node, n_axles + i] = -(w0 * (lines0[i, node] - end))
-            np.dot(weights, step_loads[t], residual)                 # the residual's static load S
+            first, last = _loaded_axles(elements[t], lines0)
+            if last < first:                                         # no axle on the deck: S = 0
+                for node in range(n_nodes):
+                    for p in range(n_p):
+                        residual[node, p] = 0.0
+            else:
+                columns = 2 * (last - first + 1)
+                w = weights[:n_nodes * columns].reshape((n_nodes, columns))
+                for node in range(n_nodes):
+                    for i in range(first, last + 1):
+                        end = lines[i, node]
+                        w[node, 2 * (i - first)] = -end
+                        w[node, 2 * (i - first) + 1] = -(w0 * (lines0[i, node] - end))
+                np.dot(w, step_loads[t, 2 * first:2 * last + 2], residual)   # the residual's static load S
             for node in range(n_nodes):
                 u_, v_, a_, load, total = state[0, node], state[1, node], state[2, node], residual[node], modal[node]
                 hi, lo = high[node], low[node]
@@ -422,6 +433,23 @@ def _envelope_block(eta, k, n, modes, has_residual, elements, shapes, table, ste
                     hi[p] = max(hi[p], total[p])
                     lo[p] = min(lo[p], total[p])
                 _scaled_extremes(total, n_p, scales, scaled_high, scaled_low, node)
+
+
+@njit(cache=True, inline="always")
+def _loaded_axles(elements, lines0):
+    """The first and the last axle on the deck at the step's end (an element) or start (a line not zero);
+    ``last < first`` when none is."""
+    first, last = elements.shape[0], -1
+    for i in range(elements.shape[0]):
+        on = elements[i] >= 0
+        if not on:
+            for node in range(lines0.shape[1]):
+                if lines0[i, node] != 0.0:
+                    on = True
+                    break
+        if on:
+            first, last = min(first, i), i
+    return first, last
 
 
 @njit(cache=True, fastmath=FAST_MATH, inline="always")
