@@ -572,12 +572,13 @@ def product_pair(A, X1, Y1, X2, Y2, p0, p1):
 
 @njit(cache=True, fastmath=FAST_MATH)
 def coupled_step(p0, p1, t, coupled, scheme, deck, axles, path, heights, slopes, state, new_bridge, new_vehicle,
-                 g, w, eta_out):
+                 g, w, out, row):
     """The step t → t+1 of the module docstring for profiles ``p0 .. p1-1``, each with its contact set.
 
     Reads the states at t (``state``) and the step's geometry ``g`` (:func:`step_geometry`); writes the
-    states at t+1 into ``new_bridge`` (3, n_modes, n_p) and ``new_vehicle`` (3, n_v, n_p), the new ``η`` also
-    into ``eta_out`` (n_modes, ≥ n_p: the step's row of the outputs, written in the same pass) and, into ``w``,
+    states at t+1 into ``new_bridge`` (3, n_modes, n_p) and ``new_vehicle`` (3, n_v, n_p), into row ``row`` of
+    ``out`` (:data:`Outputs`, in the passes that form them) the new ``η``, the θ-point tyre forces, the loads kept
+    at the start position and the end-of-step tyre forces (0 out of contact), and, into ``w``,
     the θ-point tyre forces ``F`` and the end-of-step tyre forces ``F1`` (N; for a tyre out of contact
     the force it would have), compressions ``delta`` (m), road heights ``r1`` (m) and forces ``q1``
     (N) and deck displacements under the tyres ``w_deck`` (m), all (n_axles, n_p). ``coupled`` False:
@@ -591,6 +592,7 @@ def coupled_step(p0, p1, t, coupled, scheme, deck, axles, path, heights, slopes,
     element, shape, psi, psi0, G, R, A, A_inv, B1, B1_inv, correction, load_shape, vehicle_static, _ = g
     xs, zb, proj_x, proj_z, b, F, xf, zv, F1, delta, r1, q1, w_deck, lifted, column, loads, contact_column, system, _ = w
     bridge, vehicle, on, q0 = state
+    eta_row, theta_row, start_row, forces_row = out.eta[row], out.theta_forces[row], out.start_loads[row], out.forces[row]
     n_axles = P.shape[0]
     n_modes = psi.shape[1]
     nv = Q.shape[0]
@@ -621,7 +623,9 @@ def coupled_step(p0, p1, t, coupled, scheme, deck, axles, path, heights, slopes,
     for i in range(n_axles):
         static = P[i]
         for p in range(p0, p1):
-            loads[i, p] = on[i, p] * (static + q0[i, p])
+            kept = on[i, p] * (static + q0[i, p])
+            loads[i, p] = kept
+            start_row[i, p] = kept
 
     # 1. the deck's free θ-displacement x_s and its projections under the tyres, ψᵀx_s and ψᵀ(c·s_b)
     if coupled:
@@ -678,11 +682,14 @@ def coupled_step(p0, p1, t, coupled, scheme, deck, axles, path, heights, slopes,
                 b[i, p] = F[i, p]                            # ΔF, for x_v = x_f + R_v ΔF
             static = P[i]
             for p in range(p0, p1):
-                F[i, p] += static
+                force = F[i, p] + static
+                F[i, p] = force
+                theta_row[i, p] = force
     else:
         for i in range(n_axles):
             for p in range(p0, p1):
                 F[i, p] = P[i]
+                theta_row[i, p] = P[i]
 
     # 4. θ-point displacements and the new states s ← L0 x + L1 s
     if coupled:
@@ -692,7 +699,7 @@ def coupled_step(p0, p1, t, coupled, scheme, deck, axles, path, heights, slopes,
                 x, u, v, a = xs[mode, p], bridge[0, mode, p], bridge[1, mode, p], bridge[2, mode, p]
                 eta_new = L0[0] * x + L1[0, 0] * u + L1[0, 1] * v + L1[0, 2] * a
                 new_bridge[0, mode, p] = eta_new
-                eta_out[mode, p] = eta_new
+                eta_row[mode, p] = eta_new
                 new_bridge[1, mode, p] = L0[1] * x + L1[1, 0] * u + L1[1, 1] * v + L1[1, 2] * a
                 new_bridge[2, mode, p] = L0[2] * x + L1[2, 0] * u + L1[2, 1] * v + L1[2, 2] * a
     if dynamic:
@@ -709,6 +716,7 @@ def coupled_step(p0, p1, t, coupled, scheme, deck, axles, path, heights, slopes,
         for i in range(n_axles):
             for p in range(p0, p1):
                 F1[i, p] = P[i]
+                forces_row[i, p] = P[i]
         return
     rate = proj_z                                            # reused: the deck's velocity under the tyres, ψᵀη̇
     if coupled:
@@ -754,6 +762,7 @@ def coupled_step(p0, p1, t, coupled, scheme, deck, axles, path, heights, slopes,
         static = P[i] / kt[i]
         for p in range(p0, p1):
             delta[i, p] = static + r1[i, p] + w_deck[i, p] - new_vehicle[0, d, p]
+            forces_row[i, p] = F1[i, p] if on[i, p] != 0.0 else 0.0
 
 
 @njit(cache=True)
@@ -767,7 +776,7 @@ def _residual_here(R, F1, on, i, p):
 
 @njit(cache=True)
 def _settle_contact(p, t, coupled, scheme, deck, axles, path, heights, slopes, state, new_bridge, new_vehicle,
-                    g, w, eta_out):
+                    g, w, out, row):
     """Repeat profile ``p``'s step until its contact set is the one its end-of-step forces and gaps give
     (a tyre is in contact when both its force and its compression are ≥ 0). Returns True if it settled.
 
@@ -792,12 +801,12 @@ def _settle_contact(p, t, coupled, scheme, deck, axles, path, heights, slopes, s
         if not changed:
             return True
         coupled_step(p, p + uint64(1), t, coupled, scheme, deck, axles, path, heights, slopes, state, new_bridge,
-                     new_vehicle, g, w, eta_out)
+                     new_vehicle, g, w, out, row)
     for i in range(n_axles):
         if ever_off[i] != 0.0:
             on[i, p] = 0.0
     coupled_step(p, p + uint64(1), t, coupled, scheme, deck, axles, path, heights, slopes, state, new_bridge, new_vehicle,
-                 g, w, eta_out)
+                 g, w, out, row)
     return False
 
 
@@ -816,12 +825,11 @@ def advance(t0, t1, scheme, deck, axles, path, heights, slopes, state, spare_bri
     set-up, not their work, had set its pace).
     """
     bridge, vehicle, contact, q = state
-    eta, eta_rate, forces, theta_forces, start_loads, out_vehicle, out_rate, out_contact, compression, road, \
-        deck_out, elements, shapes, unsettled, _ = out
+    _, eta_rate, _, _, _, out_vehicle, out_rate, out_contact, compression, road, deck_out, elements, shapes, \
+        unsettled, _ = out
     element, shape, psi, psi0 = g.element, g.shape, g.psi, g.psi0
-    F1, delta, r1, q1, w_deck, F = w.F1, w.delta, w.r1, w.q1, w.w_deck, w.F
+    delta, r1, q1, w_deck = w.delta, w.r1, w.q1, w.w_deck
     X, first_coupled = path.X, path.first_coupled
-    P = axles.P
     n_axles, n_p = contact.shape
     n_p = uint64(n_p)
     one = n_p == 1 and not unilateral
@@ -840,30 +848,23 @@ def advance(t0, t1, scheme, deck, axles, path, heights, slopes, state, spare_bri
             step_geometry(X[t + 1], scheme, deck, axles, g)
         current = State(current_bridge, current_vehicle, contact, q)
         row = t - t0
-        eta_out = eta[row]
         if one:
             coupled_step(uint64(0), uint64(1), t, coupled, scheme, deck, axles, path, heights, slopes, current,
-                         next_bridge, next_vehicle, g, w, eta_out)
+                         next_bridge, next_vehicle, g, w, out, row)
         else:
             coupled_step(uint64(0), n_p, t, coupled, scheme, deck, axles, path, heights, slopes, current, next_bridge,
-                         next_vehicle, g, w, eta_out)
+                         next_vehicle, g, w, out, row)
         if unilateral and dynamic:
             for p in range(n_p):
                 if not _settle_contact(p, t, coupled, scheme, deck, axles, path, heights, slopes, current,
-                                       next_bridge, next_vehicle, g, w, eta_out):
+                                       next_bridge, next_vehicle, g, w, out, row):
                     unsettled[p] += 1
         current_bridge, next_bridge = next_bridge, current_bridge
         current_vehicle, next_vehicle = next_vehicle, current_vehicle
-        # outputs at the step's end (before the deck only the vehicle's: the bridge is at rest; η is written by the step)
-        for i in range(n_axles):
-            for p in range(n_p):
-                forces[row, i, p] = F1[i, p] if contact[i, p] != 0.0 else 0.0
+        # the other outputs at the step's end (η and the tyre forces are written by the step; before the deck
+        # only the vehicle's count: the bridge is at rest)
         if coupled:
             for i in range(n_axles):
-                static = P[i]
-                for p in range(n_p):
-                    theta_forces[row, i, p] = F[i, p]
-                    start_loads[row, i, p] = contact[i, p] * (static + q[i, p])
                 elements[row, i] = element[i]
                 for d in range(4):
                     shapes[row, i, d] = shape[i, d]
