@@ -100,8 +100,9 @@ Outputs = namedtuple("Outputs", "eta eta_rate forces theta_forces start_loads ve
 ``forces`` (N), ``contact``, ``compression`` (m), ``road`` (m), ``deck`` (deck displacement under the tyre, m)
 (B, n_axles, n_p); ``loads`` (B, 2 n_axles, n_c): the θ-point tyre forces ``theta_forces`` (N) and the loads
 kept at the step's start position ``start_loads`` (N, ``P + q⁰`` in contact) are its even and odd rows (views,
-(B, n_axles, n_c): an axle's two loads side by side). ``n_c ≥ n_p``: the columns past the profiles stay zero, so that a step's ``eta[t]`` and
-``loads[t]`` are the padded operands of the reducers' matrix products; ``vehicle``, ``vehicle_rate``
+(B, n_axles, n_c): an axle's two loads side by side). ``n_c ≥ n_p``: without histories the columns are padded
+(:func:`engine.march.padded_columns`) and those past the profiles stay zero, so that a step's ``eta[t]`` and
+``loads[t]`` are the padded operands of the envelope's matrix products; ``vehicle``, ``vehicle_rate``
 (B, n_v, n_p); the element under each axle ``elements`` (B, n_axles; -1 off the deck) and its
 Hermite values ``shapes`` (B, n_axles, 4), from which the residual influence lines follow
 (:func:`residual_lines`); ``unsettled`` (n_p,) a count. Rows of steps before the first coupled
@@ -389,83 +390,6 @@ def _weighted_gram(psi, weight, pairs, G):
         G[pairs[q, 1], pairs[q, 0]] = G[pairs[q, 0], pairs[q, 1]]
 
 
-@njit(cache=True, fastmath=FAST_MATH, inline="always")
-def _entry(A, i, j, transposed):
-    return A[j, i] if transposed else A[i, j]
-
-
-@njit(cache=True, fastmath=FAST_MATH)
-def _batch_product(A, X, Y, p0, p1, accumulate, transposed):
-    """``Y[i, p] (+)= Σ_j a_ij X[j, p]`` (``a_ij = A[j, i]`` if ``transposed`` else ``A[i, j]``) for profiles
-    ``p0 .. p1-1``, the profile loop innermost: four rows and four terms per pass over the profiles, each
-    sum in the order j = 0, 1, … (the sums of the one-profile path), a block of four zero terms skipped."""
-    n, k = (A.shape[1], A.shape[0]) if transposed else A.shape
-    i = 0
-    while i < n:
-        four = i + 4 <= n
-        y0 = Y[i]
-        y1, y2, y3 = (Y[i + 1], Y[i + 2], Y[i + 3]) if four else (y0, y0, y0)
-        if not accumulate:
-            for p in range(p0, p1):
-                y0[p] = 0.0
-            if four:
-                for p in range(p0, p1):
-                    y1[p] = 0.0
-                    y2[p] = 0.0
-                    y3[p] = 0.0
-        j = 0
-        while j < k:
-            terms = min(4, k - j)
-            if four and terms == 4:
-                a00, a01, a02, a03 = _entry(A, i, j, transposed), _entry(A, i, j + 1, transposed), \
-                    _entry(A, i, j + 2, transposed), _entry(A, i, j + 3, transposed)
-                a10, a11, a12, a13 = _entry(A, i + 1, j, transposed), _entry(A, i + 1, j + 1, transposed), \
-                    _entry(A, i + 1, j + 2, transposed), _entry(A, i + 1, j + 3, transposed)
-                a20, a21, a22, a23 = _entry(A, i + 2, j, transposed), _entry(A, i + 2, j + 1, transposed), \
-                    _entry(A, i + 2, j + 2, transposed), _entry(A, i + 2, j + 3, transposed)
-                a30, a31, a32, a33 = _entry(A, i + 3, j, transposed), _entry(A, i + 3, j + 1, transposed), \
-                    _entry(A, i + 3, j + 2, transposed), _entry(A, i + 3, j + 3, transposed)
-                if (a00 != 0.0 or a01 != 0.0 or a02 != 0.0 or a03 != 0.0 or a10 != 0.0 or a11 != 0.0 or a12 != 0.0
-                        or a13 != 0.0 or a20 != 0.0 or a21 != 0.0 or a22 != 0.0 or a23 != 0.0 or a30 != 0.0
-                        or a31 != 0.0 or a32 != 0.0 or a33 != 0.0):
-                    x0, x1, x2, x3 = X[j], X[j + 1], X[j + 2], X[j + 3]
-                    for p in range(p0, p1):
-                        u0, u1, u2, u3 = x0[p], x1[p], x2[p], x3[p]
-                        y0[p] = y0[p] + a00 * u0 + a01 * u1 + a02 * u2 + a03 * u3
-                        y1[p] = y1[p] + a10 * u0 + a11 * u1 + a12 * u2 + a13 * u3
-                        y2[p] = y2[p] + a20 * u0 + a21 * u1 + a22 * u2 + a23 * u3
-                        y3[p] = y3[p] + a30 * u0 + a31 * u1 + a32 * u2 + a33 * u3
-                j += 4
-            elif four:
-                a0, a1, a2, a3 = _entry(A, i, j, transposed), _entry(A, i + 1, j, transposed), \
-                    _entry(A, i + 2, j, transposed), _entry(A, i + 3, j, transposed)
-                if a0 != 0.0 or a1 != 0.0 or a2 != 0.0 or a3 != 0.0:
-                    x0 = X[j]
-                    for p in range(p0, p1):
-                        u0 = x0[p]
-                        y0[p] += a0 * u0
-                        y1[p] += a1 * u0
-                        y2[p] += a2 * u0
-                        y3[p] += a3 * u0
-                j += 1
-            elif terms == 4:
-                a00, a01, a02, a03 = _entry(A, i, j, transposed), _entry(A, i, j + 1, transposed), \
-                    _entry(A, i, j + 2, transposed), _entry(A, i, j + 3, transposed)
-                if a00 != 0.0 or a01 != 0.0 or a02 != 0.0 or a03 != 0.0:
-                    x0, x1, x2, x3 = X[j], X[j + 1], X[j + 2], X[j + 3]
-                    for p in range(p0, p1):
-                        y0[p] = y0[p] + a00 * x0[p] + a01 * x1[p] + a02 * x2[p] + a03 * x3[p]
-                j += 4
-            else:
-                a0 = _entry(A, i, j, transposed)
-                if a0 != 0.0:
-                    x0 = X[j]
-                    for p in range(p0, p1):
-                        y0[p] += a0 * x0[p]
-                j += 1
-        i += 4 if four else 1
-
-
 SMALL_BATCH = 8   # below this many profiles a small matrix product runs its sum innermost, else its profiles
 
 
@@ -501,7 +425,16 @@ def product(A, X, Y, p0, p1, accumulate):
                     s += A[i, j] * X[j, p]
                 Y[i, p] = s
     else:
-        _batch_product(A, X, Y, p0, p1, accumulate, False)
+        if not accumulate:
+            for i in range(n):
+                for p in range(p0, p1):
+                    Y[i, p] = 0.0
+        for i in range(n):
+            for j in range(k):
+                a = A[i, j]
+                if a != 0.0:
+                    for p in range(p0, p1):
+                        Y[i, p] += a * X[j, p]
 
 
 @njit(cache=True, fastmath=FAST_MATH)
@@ -520,7 +453,12 @@ def accumulate_transposed(AT, X, Y, p0, p1):
                 for m in range(n):
                     Y[m, p] += row[m] * x
     else:
-        _batch_product(AT, X, Y, p0, p1, True, True)
+        for m in range(n):
+            for j in range(k):
+                a = AT[j, m]
+                if a != 0.0:
+                    for p in range(p0, p1):
+                        Y[m, p] += a * X[j, p]
 
 
 @njit(cache=True, fastmath=FAST_MATH)
@@ -822,7 +760,10 @@ def advance(t0, t1, scheme, deck, axles, path, heights, slopes, state, spare_bri
 
     One profile with bilateral tyres calls a compiled copy of the step in which every profile loop is
     known to run once (the same arithmetic; measured: a step before the deck 0.74 → 0.3 µs: the loops'
-    set-up, not their work, had set its pace).
+    set-up, not their work, had set its pace). That copy is LLVM's inlining of the step at that call, which
+    its size limits decide: a batch product blocked four rows by four terms (7 % faster for 100 profiles)
+    made the step too large for it, and a one-profile march took 1.7× as long; numba's own inlining
+    (``inline="always"``) keeps the copy but doubled the kernel's compile time (first run 18 → 36 s).
     """
     bridge, vehicle, contact, q = state
     _, eta_rate, _, _, _, out_vehicle, out_rate, out_contact, compression, road, deck_out, elements, shapes, \

@@ -179,7 +179,8 @@ def _kernel_inputs(c: Crossing):
 
 
 def _outputs(n: int, n_p: int, n_modes: int, n_axles: int, n_v: int, histories: bool):
-    full, n_c = (n if histories else 0), padded_columns(n_p)
+    full = n if histories else 0
+    n_c = n_p if histories else padded_columns(n_p)     # the padding is for the envelope's products only
     loads = np.zeros((n, 2 * n_axles, n_c))
     return kernel.Outputs(
         np.zeros((n, n_modes, n_c)), np.zeros((full, n_modes, n_c)), np.zeros((n, n_axles, n_p)),
