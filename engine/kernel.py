@@ -106,7 +106,8 @@ kept at the step's start position ``start_loads`` (N, ``P + q⁰`` in contact) a
 (B, n_v, n_p); the element under each axle ``elements`` (B, n_axles; -1 off the deck) and its
 Hermite values ``shapes`` (B, n_axles, 4), from which the residual influence lines follow
 (:func:`residual_lines`); ``unsettled`` (n_p,) a count. Rows of steps before the first coupled
-one hold only the vehicle's outputs; without histories ``eta_rate``, ``vehicle``, ``vehicle_rate``,
+one hold the vehicle's outputs and its tyre loads, not the bridge's (``eta``, ``eta_rate``, ``elements``,
+``shapes``: the bridge is at rest; the reducers do not read those rows); without histories ``eta_rate``, ``vehicle``, ``vehicle_rate``,
 ``contact``, ``compression``, ``road`` and ``deck`` are not written (they have no rows)."""
 
 
