@@ -24,6 +24,7 @@ bridge's left end, factors dimensionless.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import json
 import time
@@ -247,11 +248,15 @@ class WorkUnit:
         data["theta"] = data["theta"] if data["integrator"] == "wilson" else None
         return dict(data, classes=list(self.classes), n_profiles=self.n_profiles, results=UNIT_RESULTS)
 
-    @property
+    @functools.cached_property
+    def settings_json(self) -> str:
+        """:meth:`settings` as JSON with sorted keys, formed once (the resume store writes and checks it)."""
+        return json.dumps(self.settings(), sort_keys=True)
+
+    @functools.cached_property
     def digest(self) -> str:
         """A short hash of :meth:`settings` (changes whenever any input changes)."""
-        text = json.dumps(self.settings(), sort_keys=True)
-        return hashlib.sha256(text.encode()).hexdigest()[:16]
+        return hashlib.sha256(self.settings_json.encode()).hexdigest()[:16]
 
     @property
     def groups(self) -> list[tuple[str, str, str]]:

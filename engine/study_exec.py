@@ -303,8 +303,7 @@ def _run_local_pool(run: Callable, units, todo: list[int], workers: int, finishe
             future.cancel()
         _terminate(pools)
         raise
-    for pool in pools:
-        pool.shutdown(wait=True)
+    _terminate(pools)   # every result is in: a worker's own exit (its interpreter's teardown) took 0.4-0.8 s
 
 
 # ---------------------------------------------------------------------------

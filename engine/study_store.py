@@ -15,7 +15,6 @@ so an interrupted run never leaves a half-written unit.
 from __future__ import annotations
 
 import hashlib
-import json
 import os
 import re
 from pathlib import Path
@@ -61,7 +60,7 @@ class UnitStore:
         """Save the results ``row`` of ``unit`` atomically, with its settings and content digest."""
         self.folder.mkdir(parents=True, exist_ok=True)
         arrays = {name: np.asarray(value, dtype=float) for name, value in row.items()}
-        settings = json.dumps(unit.settings(), sort_keys=True)
+        settings = unit.settings_json
         stored = {VALUES_KEY: np.stack(list(arrays.values())), NAMES_KEY: np.array(list(arrays)),
                   SETTINGS_KEY: np.array(settings), DIGEST_KEY: np.array(content_digest(settings, arrays))}
         return atomic_write(self.path(unit), lambda handle: np.savez(handle, **stored))
@@ -80,7 +79,7 @@ class UnitStore:
 
     @staticmethod
     def _read(path: Path, unit) -> dict[str, np.ndarray] | None:
-        settings = json.dumps(unit.settings(), sort_keys=True)
+        settings = unit.settings_json
         try:
             with np.load(path, allow_pickle=False) as data:
                 if str(data[SETTINGS_KEY]) != settings:
