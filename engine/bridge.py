@@ -553,6 +553,16 @@ def _solver_thread():
     return _SOLVER[pid]
 
 
+def stop_solver_thread() -> None:
+    """End this process's background eigenproblem thread if it runs (the next solve starts it again): a
+    process that forks children, such as the study workers' fork server, then has no other thread."""
+    import os
+
+    executor = _SOLVER.pop(os.getpid(), None)
+    if executor is not None:
+        executor.shutdown(wait=True)
+
+
 def _dense_flexibility(K: np.ndarray) -> np.ndarray:
     """``K⁻¹`` (m/N) of a dense positive definite ``K`` (N/m): Cholesky factor and solve by LAPACK's
     dpotrf/dpotrs as scipy.linalg.cho_factor/cho_solve call them (the same numbers), without their checks."""

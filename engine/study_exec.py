@@ -2,10 +2,11 @@
 
 Every unit is computed by the function it is given (:func:`engine.study.run_unit`, passed in so that
 this module does not import the study) on the same inputs wherever it runs,
-so the results do not depend on where or in which order units run. Local workers are
-started with the ``spawn`` method and single-threaded BLAS (``OPENBLAS_NUM_THREADS`` etc.
-set to 1, as the command line does for itself); Dask's nanny starts its workers with the
-same settings by default. Units are handed out most expensive first (low speeds), which
+so the results do not depend on where or in which order units run. Local workers run
+with single-threaded BLAS (``OPENBLAS_NUM_THREADS`` etc. set to 1, as the command line does for
+itself) and are forked by a fork server that has imported the engine and loaded the compiled
+kernel once (:mod:`engine.worker_preload`; spawned where there is no fork server); Dask's nanny
+starts its workers with the same settings by default. Units are handed out most expensive first (low speeds), which
 balances the workers; local workers each get the units of some of the (bridge, vehicle) pairs
 (:func:`assign_units`), so that each builds only their models and roads, and take the cheapest
 units of another's share when theirs runs out.
@@ -23,6 +24,7 @@ import multiprocessing
 import os
 import re
 import signal
+import sys
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Callable
 
@@ -192,12 +194,53 @@ def _single_threaded_blas():
 UNITS_AHEAD = 2   # units sent to a worker at a time: the next is waiting in its queue when one ends
 
 
+WORKER_PRELOAD = "engine.worker_preload"   # imported by the fork server before it forks a worker
+
+
+def _context():
+    """The workers' start method: ``forkserver`` on Linux, its server preloaded with
+    :mod:`engine.worker_preload` (measured on 2 cores: a study's two workers ready 0.7 s sooner than
+    two spawned workers that each import the engine and load the kernel); ``spawn`` elsewhere."""
+    if sys.platform.startswith("linux") and "forkserver" in multiprocessing.get_all_start_methods():
+        context = multiprocessing.get_context("forkserver")
+        context.set_forkserver_preload([WORKER_PRELOAD])
+        return context
+    return multiprocessing.get_context("spawn")
+
+
 def _new_pool(workers: int) -> list[ProcessPoolExecutor]:
-    """``workers`` spawned worker processes, each its own single-process pool, so that a unit can be sent
+    """``workers`` worker processes, each its own single-process pool, so that a unit can be sent
     to a chosen one (:func:`_run_local_pool`); they start as work is submitted (submit under
     :func:`_single_threaded_blas`)."""
-    context = multiprocessing.get_context("spawn")
+    context = _context()
     return [ProcessPoolExecutor(max_workers=1, mp_context=context, initializer=_worker_init) for _ in range(workers)]
+
+
+def _start_server() -> bool:
+    """Start the fork server (if the workers are forked by one) without waiting for its preload;
+    returns whether it did. Its environment, and so every worker's, has single-threaded BLAS."""
+    if _context().get_start_method() != "forkserver":
+        return False
+    from multiprocessing import forkserver
+
+    with _single_threaded_blas():
+        forkserver.ensure_running()
+    return True
+
+
+def _stop_server() -> None:
+    """End the fork server, also while it is still loading (a later job starts a new one). The
+    standard library has no public call for this: its server's pid and ``_stop``, where present."""
+    from multiprocessing import forkserver
+
+    server = getattr(forkserver, "_forkserver", None)
+    pid = getattr(server, "_forkserver_pid", None)
+    if pid is None or not hasattr(server, "_stop"):
+        return
+    with contextlib.suppress(OSError):
+        os.kill(pid, signal.SIGTERM)
+    with contextlib.suppress(OSError):
+        server._stop()
 
 
 def _terminate(pools: list[ProcessPoolExecutor]) -> None:
@@ -213,30 +256,35 @@ _started: list = []   # [pools, workers] of start_workers, until execute takes t
 
 
 def start_workers(workers="auto") -> int:
-    """Start ``workers`` local worker processes (``"auto"``: the available cores) ahead of a job, so that
-    they import the engine and load the compiled kernel while the caller is still preparing it
-    (the command line starts them before its own imports, :mod:`explorer.launch`). The next
-    :func:`execute` with as many local workers uses them; :func:`stop_workers` ends them otherwise.
-    Returns the number started (0 for fewer than 2, or if some are already waiting)."""
+    """Get ``workers`` local worker processes (``"auto"``: the available cores) ready ahead of a job: the
+    engine is imported and the compiled kernel loaded while the caller is still preparing the job (the
+    command line starts them before its own imports, :mod:`explorer.launch`). With a fork server this
+    starts the server, which loads them once, and returns at once; the workers are forked from it when
+    the job submits its first units. Otherwise the workers are spawned now and each loads them. The
+    next :func:`execute` with as many local workers uses them; :func:`stop_workers` ends them
+    otherwise. Returns the number prepared (0 for fewer than 2, or if some are already waiting)."""
     n = check_workers(workers)
     if n < 2 or _started:
         return 0
-    from .warmup import warm_up
-
     pools = _new_pool(n)
-    with _single_threaded_blas():   # inherited by the spawned workers before they import numpy
-        for pool in pools:          # every worker is spawned and loads the kernel now
-            pool.submit(warm_up, "all")
+    if not _start_server():
+        from .warmup import warm_up
+
+        with _single_threaded_blas():   # inherited by the spawned workers before they import numpy
+            for pool in pools:          # every worker is spawned and loads the kernel now
+                pool.submit(warm_up, "all")
     _started[:] = [pools, n]
     return n
 
 
 def stop_workers() -> None:
-    """End the workers of :func:`start_workers` that no job has taken (at once: they hold no results)."""
+    """End the workers of :func:`start_workers` that no job has taken, and their fork server (at once:
+    they hold no results)."""
     if _started:
         pools = _started[0]
         _started.clear()
         _terminate(pools)
+        _stop_server()
 
 
 def _pool(workers: int) -> list[ProcessPoolExecutor]:

@@ -178,6 +178,22 @@ def test_a_forked_process_starts_its_own_solver_thread(tmp_path):
     assert process.stdout.strip().splitlines()[-1:] == ["True"], process.stdout + process.stderr
 
 
+def test_the_solver_thread_can_be_stopped_and_starts_again():
+    """The study workers' fork server stops it before it forks (engine.worker_preload)."""
+    import threading
+
+    from engine.bridge import start_bridge_model, stop_solver_thread
+
+    bridge = Bridge(spans=(6.0, 9.0), element_length=0.5)
+    first = start_bridge_model(bridge).result()
+    assert any(t.name.startswith("vbi-modes") for t in threading.enumerate())
+    stop_solver_thread()
+    assert not any(t.name.startswith("vbi-modes") for t in threading.enumerate())
+    again = start_bridge_model(bridge).result()
+    np.testing.assert_array_equal(again.modes, first.modes)
+    np.testing.assert_array_equal(again.omega, first.omega)
+
+
 # ---------------------------------------------------------------------------
 # Rayleigh damping
 # ---------------------------------------------------------------------------

@@ -4,6 +4,8 @@ and workers that no job takes are ended."""
 
 from __future__ import annotations
 
+import multiprocessing
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -65,7 +67,65 @@ def test_a_study_runs_on_the_workers_started_ahead_with_the_same_numbers(monkeyp
             np.testing.assert_array_equal(ahead.sweeps[key].values[name], values, err_msg=name)
 
 
-def test_workers_no_job_takes_are_ended():
+def _server_pid():
+    """The fork server's pid (None when none runs): the standard library keeps it in a private attribute."""
+    from multiprocessing import forkserver
+
+    return forkserver._forkserver._forkserver_pid
+
+
+def _running(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    return True
+
+
+def _loaded_specialisations() -> int:
+    """In a worker: the compiled kernel's specialisations already loaded in this process."""
+    from engine import kernel, reducers
+
+    return sum(len(f.overloads) for module in (kernel, reducers) for f in vars(module).values()
+               if hasattr(f, "overloads"))
+
+
+forks = pytest.mark.skipif(study_exec._context().get_start_method() != "forkserver", reason="no fork server here")
+
+
+@forks
+def test_workers_no_job_takes_are_ended_with_their_fork_server():
+    assert study_exec.start_workers(2) == 2
+    server = _server_pid()
+    assert server is not None and _running(server)               # started at once, loading the engine
+    study_exec.stop_workers()
+    assert study_exec._started == [] and _server_pid() is None and not _running(server)
+    assert study_exec.start_workers(2) == 2                       # a job with another count: new workers
+    pools = study_exec._pool(3)
+    try:
+        assert study_exec._started == [] and len(pools) == 3
+        assert pools[2].submit(os.getpid).result(timeout=120) != os.getpid()
+    finally:
+        for pool in pools:
+            pool.shutdown()
+
+
+@forks
+def test_forked_workers_start_with_the_kernel_loaded():
+    """The fork server has loaded the kernel (engine.worker_preload): a worker's first unit does not."""
+    from engine.warmup import warm_up
+
+    warm_up("all")                                                # every specialisation, here
+    pools = study_exec._new_pool(1)
+    try:
+        assert pools[0].submit(_loaded_specialisations).result(timeout=120) == _loaded_specialisations() > 0
+    finally:
+        study_exec._terminate(pools)
+        study_exec._stop_server()
+
+
+def test_spawned_workers_no_job_takes_are_ended(monkeypatch):
+    monkeypatch.setattr(study_exec, "_context", lambda: multiprocessing.get_context("spawn"))
     assert study_exec.start_workers(2) == 2
     processes = [p for pool in study_exec._started[0] for p in pool._processes.values()]
     assert len(processes) == 2
