@@ -8,6 +8,7 @@ import multiprocessing
 import os
 import subprocess
 import sys
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -82,12 +83,16 @@ def _running(pid: int) -> bool:
     return True
 
 
-def _loaded_specialisations() -> int:
-    """In a worker: the compiled kernel's specialisations already loaded in this process."""
+def _loaded_functions(warm: bool = False) -> list[str]:
+    """In a worker: the compiled kernel's functions with a specialisation loaded in this process (after
+    ``warm_up("all")`` if ``warm``)."""
     from engine import kernel, reducers
+    from engine.warmup import warm_up
 
-    return sum(len(f.overloads) for module in (kernel, reducers) for f in vars(module).values()
-               if hasattr(f, "overloads"))
+    if warm:
+        warm_up("all")
+    return sorted(f"{module.__name__}.{name}" for module in (kernel, reducers) for name, f in vars(module).items()
+                  if getattr(f, "overloads", None))
 
 
 forks = pytest.mark.skipif(study_exec._context().get_start_method() != "forkserver", reason="no fork server here")
@@ -112,14 +117,16 @@ def test_workers_no_job_takes_are_ended_with_their_fork_server():
 
 @forks
 def test_forked_workers_start_with_the_kernel_loaded():
-    """The fork server has loaded the kernel (engine.worker_preload): a worker's first unit does not."""
-    from engine.warmup import warm_up
-
-    warm_up("all")                                                # every specialisation, here
+    """The fork server has loaded the kernel (engine.worker_preload): a forked worker has, before any work,
+    every function that a fresh process has after the warm-up, which a spawned worker has not."""
+    spawned = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"))
     pools = study_exec._new_pool(1)
     try:
-        assert pools[0].submit(_loaded_specialisations).result(timeout=120) == _loaded_specialisations() > 0
+        assert spawned.submit(_loaded_functions).result(timeout=120) == []
+        reference = spawned.submit(_loaded_functions, True).result(timeout=300)
+        assert pools[0].submit(_loaded_functions).result(timeout=300) == reference != []
     finally:
+        spawned.shutdown()
         study_exec._terminate(pools)
         study_exec._stop_server()
 
