@@ -30,8 +30,9 @@ def test_the_file_says_how_it_was_produced_and_holds_every_paper_case_on_the_gri
 def test_a_stored_critical_speed_is_the_highest_mean_among_its_neighbours_on_the_grid():
     """Recompute one case exactly as the file was made (the paper study's batches: both classes per unit,
     100 profiles of seed 1) at the stored speed and the grid speeds either side of it: the stored speed has
-    the highest mean there, and the stored mean and std are the engine's (to 1e-12: the last bits of a
-    crossing can differ between processes)."""
+    the highest mean there, and the stored mean and std are the engine's (to 1e-9: the last bits of a
+    crossing differ between machines — OpenBLAS picks its kernels, and so the order of the envelope's
+    sums, by CPU; the file was made on an Intel Xeon, and an AMD Zen 3 machine's mean differs by 9e-12)."""
     case = next(c for c in load()[1] if (c.bridge, c.vehicle, c.roughness) == ("continuous-2x15", "5-axle", "B"))
     grid = paper_speeds()
     assert 0 < case.speed_index < len(grid) - 1
@@ -41,8 +42,8 @@ def test_a_stored_critical_speed_is_the_highest_mean_among_its_neighbours_on_the
     sweep = run_study(spec).sweeps[(case.bridge, case.vehicle, case.roughness)]
     means = sweep.mean(case.factor)
     assert int(np.argmax(means)) == 1, means
-    assert means[1] == pytest.approx(case.mean, rel=1e-12)
-    assert sweep.std(case.factor)[1] == pytest.approx(case.std, rel=1e-12)
+    assert means[1] == pytest.approx(case.mean, rel=1e-9)
+    assert sweep.std(case.factor)[1] == pytest.approx(case.std, rel=1e-9)
 
 
 def test_every_paper_case_is_a_lecture_preset_at_80_kmh_and_at_its_critical_speed():
