@@ -1,11 +1,12 @@
 """The ``vbi`` console script: :func:`explorer.cli.main`, but a study's worker processes start first.
 
-``vbi study`` with local workers (not ``--workers 1``, ``--scheduler`` or ``--help``) starts them
-before this process imports the command line (:func:`engine.study_exec.start_workers`): they import
-the engine and load the compiled kernel (about 0.8 s) while this process imports the command line
-and reads the study (about 0.6 s), and take the first work units as soon as they are handed out.
-Workers that the study does not use (it was resumed from its store, or it is small enough to run
-in this process) are ended when the command ends. Every other command runs as it would without this.
+``vbi study`` with local workers (not ``--workers 1``, ``--scheduler`` or ``--help``) gets them ready
+before this process imports the command line (:func:`engine.study_exec.start_workers`): their fork
+server imports the engine and loads the compiled kernel (about 1 s) while this process imports the
+command line and reads the study, and the workers forked from it take the first work units as soon
+as they are handed out. Workers that the study does not use (it was resumed from its store, or it
+is small enough to run in this process) are ended, with their server, when the command ends. Every
+other command runs as it would without this.
 """
 
 from __future__ import annotations
