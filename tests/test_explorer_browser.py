@@ -1,6 +1,16 @@
 """The explorer in a real browser: Debian chromium driven by playwright against a live server.
 
 One browser and one server for the whole module (start-up costs seconds on two cores).
+
+Software WebGL (SwiftShader, all a headless machine without a GPU has) takes about a second of CPU to
+draw one frame of the scene at its full size, and the page draws whenever the server streams a new one
+(40 times a second): the browser alone would take both cores and every test would wait on it. So every
+tab is opened at half the device pixel ratio (viser's own ``fixedDpr`` page option: a quarter of the
+pixels) and its animation frames are limited to :data:`FRAME_RATE` a second (:data:`FRAME_LIMIT`, run
+before the page's scripts), as on a slow machine. The page, its scene and its controls are the same;
+the tests read what they check from the page's elements, the server's state and screenshots, none of
+which needs more frames. Measured on a 2-core VM: the browser tests took 257 s instead of 505–540 s.
+
 Without chromium or playwright these tests are skipped with the reason — except in CI
 (``CI=true``), where a missing browser is a failure.
 """
@@ -26,6 +36,22 @@ ARGS = ["--no-sandbox", "--disable-gpu", "--use-angle=swiftshader", "--enable-un
         "--disable-background-networking", "--disable-component-update", "--disable-sync", "--no-first-run",
         "--disable-quic"]
 TIMEOUT = 60.0
+PAGE_QUERY = "?fixedDpr=0.5"      # viser's page option: the scene drawn at half the device pixel ratio
+FRAME_RATE = 4                    # animation frames a second a tab may draw
+FRAME_LIMIT = """(() => {
+  // Each requestAnimationFrame callback runs at the first frame of a later 1/FRAME_RATE s slot than the
+  // one it was requested in: the page draws at most FRAME_RATE frames a second, every callback still runs.
+  const slot = t => Math.floor(t * %d / 1000), raf = window.requestAnimationFrame.bind(window),
+        caf = window.cancelAnimationFrame.bind(window), pending = new Map();
+  let nextId = 1;
+  window.requestAnimationFrame = callback => {
+    const id = nextId++, requested = slot(performance.now());
+    const tick = t => { if (slot(t) > requested) { pending.delete(id); callback(t); } else pending.set(id, raf(tick)); };
+    pending.set(id, raf(tick));
+    return id;
+  };
+  window.cancelAnimationFrame = id => { if (pending.has(id)) { caf(pending.get(id)); pending.delete(id); } };
+})();""" % FRAME_RATE
 
 
 def _missing(reason: str):
@@ -89,14 +115,22 @@ def app(tmp_path_factory):
     explorer.stop()
 
 
+def new_page(browser, url: str, viewport=None):
+    """A new browser context (1100 × 680 unless ``viewport`` says otherwise) with one page on ``url``, the
+    page's frames limited as the module docstring says; returns (context, page)."""
+    context = browser.new_context(viewport=viewport or {"width": 1100, "height": 680})
+    context.add_init_script(FRAME_LIMIT)
+    page = context.new_page()
+    page.set_default_timeout(TIMEOUT * 1000)
+    page.goto(url + PAGE_QUERY, wait_until="domcontentloaded")
+    return context, page
+
+
 def open_tab(browser, app, viewport=None):
     """A new browser context on the explorer (1100 × 680 unless ``viewport`` says otherwise); returns
     (context, page, its server-side session)."""
     before = set(app.sessions)
-    context = browser.new_context(viewport=viewport or {"width": 1100, "height": 680})
-    page = context.new_page()
-    page.set_default_timeout(TIMEOUT * 1000)
-    page.goto(app.url, wait_until="domcontentloaded")
+    context, page = new_page(browser, app.url, viewport)
     (client_id,) = wait_for(lambda: tuple(set(app.sessions) - before)[:1], what="the client to connect")
     session = app.sessions[client_id]
     page.wait_for_selector("canvas", state="attached")
@@ -217,6 +251,20 @@ def test_page_loads_renders_the_deck_and_shows_every_control(tab):
     width = pixels.shape[1]
     background = pixels[5:40, int(0.3 * width):int(0.6 * width)].reshape(-1, 3).mean(axis=0)
     assert np.abs(pixels.reshape(-1, 3) - background).sum(axis=1).max() > 100   # not a blank canvas
+
+
+def test_tabs_draw_the_scene_at_half_resolution_and_at_most_frame_rate_frames_a_second(tab):
+    """The test tabs' settings (module docstring) are in force: the scene's WebGL canvas (the one viser
+    exposes to tests) holds half as many pixels across as it is wide on the page, and three chained animation frames fall in three successive
+    1/FRAME_RATE s slots or later (each callback in a later slot than the one it was requested in)."""
+    page, _ = tab
+    sizes = page.evaluate("() => { const c = window.__viserMutable.canvas; return [c.width, c.clientWidth]; }")
+    assert abs(sizes[0] - 0.5 * sizes[1]) <= 1, sizes
+    stamps = page.evaluate("""() => new Promise(done => { const t = [performance.now()];
+      const next = s => { t.push(s); if (t.length < 4) requestAnimationFrame(next); else done(t); };
+      requestAnimationFrame(next); })""")
+    slots = [int(t * FRAME_RATE // 1000) for t in stamps]
+    assert all(b > a for a, b in zip(slots, slots[1:])), (stamps, slots)
 
 
 def test_a_paused_picture_settles_and_playback_resumes(tab, tmp_path):

@@ -41,10 +41,7 @@ def app(tmp_path_factory, event_run):
 @pytest.fixture(scope="module")
 def tab(browser, app):
     before = set(app.sessions)
-    context = browser.new_context(viewport={"width": 1100, "height": 680})
-    page = context.new_page()
-    page.set_default_timeout(shared.TIMEOUT * 1000)
-    page.goto(app.url, wait_until="domcontentloaded")
+    context, page = shared.new_page(browser, app.url)
     (client_id,) = wait_for(lambda: tuple(set(app.sessions) - before)[:1], what="the client to connect")
     session = app.sessions[client_id]
     page.wait_for_selector("canvas", state="attached")
