@@ -255,8 +255,9 @@ def test_page_loads_renders_the_deck_and_shows_every_control(tab):
 
 def test_tabs_draw_the_scene_at_half_resolution_and_at_most_frame_rate_frames_a_second(tab):
     """The test tabs' settings (module docstring) are in force: the scene's WebGL canvas (the one viser
-    exposes to tests) holds half as many pixels across as it is wide on the page, and three chained animation frames fall in three successive
-    1/FRAME_RATE s slots or later (each callback in a later slot than the one it was requested in)."""
+    exposes to tests) holds half as many pixels across as it is wide on the page, and three chained
+    animation frames fall in three successive 1/FRAME_RATE s slots or later (each callback in a later
+    slot than the one it was requested in)."""
     page, _ = tab
     sizes = page.evaluate("() => { const c = window.__viserMutable.canvas; return [c.width, c.clientWidth]; }")
     assert abs(sizes[0] - 0.5 * sizes[1]) <= 1, sizes
