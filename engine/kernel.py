@@ -66,6 +66,8 @@ from collections import namedtuple
 import numpy as np
 from numba import njit, uint64
 
+from .minmax import maximum, minimum
+
 MAX_CONTACT_ITERATIONS = 12
 FAST_MATH = {"contract"}   # fused multiply-adds only: no reordering, NaN and inf keep their meaning
 
@@ -237,8 +239,8 @@ def static_extremes(table, front, offsets, P, length, le, nodes, largest, smalle
                 best_max[k] = best_min[k] = front[0]
             continue
         for node in range(n_nodes):
-            largest[node] = max(largest[node], line[node])
-            smallest[node] = min(smallest[node], line[node])
+            largest[node] = maximum(largest[node], line[node])
+            smallest[node] = minimum(smallest[node], line[node])
         for k in range(nodes.shape[0]):       # strict: the first position of the extreme stays, as argmax
             value = line[nodes[k]]
             if value > at_max[k]:

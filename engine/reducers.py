@@ -16,6 +16,7 @@ import numpy as np
 from numba import njit, uint64
 
 from . import kernel
+from .minmax import maximum, minimum
 from .march import Crossing, padded_columns, start_forces
 
 FAST_MATH = kernel.FAST_MATH
@@ -203,8 +204,7 @@ class Histories:
 def history_extremes(values, first, high, low):
     """``high``/``low`` (n_p, n_nodes) ← the largest / smallest of ``values`` (n_p, n_t, n_nodes) over the time
     rows ``first ..``, and 0 as well when ``first > 0`` (the bridge at rest before it): ``values[:, first:]``'s
-    ``max(axis=1)``/``min(axis=1)`` (with 0), in one pass. No fast-math: NaN compares as IEEE says (it never
-    becomes an extreme; check the histories' finiteness separately)."""
+    ``max(axis=1)``/``min(axis=1)`` (with 0), in one pass; a NaN propagates (:mod:`engine.minmax`)."""
     n_p, n_t, n_nodes = values.shape
     for p in range(n_p):
         start = first
@@ -220,8 +220,8 @@ def history_extremes(values, first, high, low):
         for t in range(start, n_t):
             for node in range(n_nodes):
                 v = values[p, t, node]
-                high[p, node] = max(high[p, node], v)
-                low[p, node] = min(low[p, node], v)
+                high[p, node] = maximum(high[p, node], v)
+                low[p, node] = minimum(low[p, node], v)
 
 
 class MomentEnvelope:
@@ -420,8 +420,8 @@ def _envelope_block(eta, k, n, modes, has_residual, elements, shapes, table, ste
                     u_[p] = u1
                     value = total[p] + u1
                     total[p] = value
-                    hi[p] = max(hi[p], value)
-                    lo[p] = min(lo[p], value)
+                    hi[p] = maximum(hi[p], value)
+                    lo[p] = minimum(lo[p], value)
                 _scaled_extremes(total, n_p, scales, scaled_high, scaled_low, node)   # while the node's row is in cache
             for i in range(n_axles):
                 for node in range(n_nodes):
@@ -430,8 +430,8 @@ def _envelope_block(eta, k, n, modes, has_residual, elements, shapes, table, ste
             for node in range(n_nodes):
                 total, hi, lo = modal[node], high[node], low[node]
                 for p in range(n_p):
-                    hi[p] = max(hi[p], total[p])
-                    lo[p] = min(lo[p], total[p])
+                    hi[p] = maximum(hi[p], total[p])
+                    lo[p] = minimum(lo[p], total[p])
                 _scaled_extremes(total, n_p, scales, scaled_high, scaled_low, node)
 
 
@@ -464,5 +464,5 @@ def _scaled_extremes(total, n_p, scales, scaled_high, scaled_low, node):
         s, h, lo = scales[c], scaled_high[c, node], scaled_low[c, node]
         for p in range(n_ref):
             value = m0 + s[p] * (total[p] - m0)
-            h[p] = max(h[p], value)
-            lo[p] = min(lo[p], value)
+            h[p] = maximum(h[p], value)
+            lo[p] = minimum(lo[p], value)

@@ -1,0 +1,38 @@
+"""Largest and smallest of two floats for compiled loops: ``maximum(a, b)`` and ``minimum(a, b)``.
+
+They are LLVM's ``llvm.maximum`` / ``llvm.minimum`` (IEEE 754-2019 maximum and minimum): a NaN in
+either argument gives NaN, and −0 < +0. Python's ``max``/``min`` compiled by numba are a compare and
+a select instead; in a loop such as ``high[p] = max(high[p], value)`` LLVM turns the select back into
+a store made only where the value is larger — a masked store when vectorised, which on AMD's Zen
+cores costs several cycles each (measured: the update of two extremes of 104 profiles 3× faster with
+these) — and a NaN ``value`` is never stored, so it could hide in an envelope. These always store, and
+a NaN propagates into the extremes, where the finite-result checks find it.
+"""
+
+from __future__ import annotations
+
+from llvmlite import ir
+from numba import types
+from numba.extending import intrinsic
+
+
+def _binary(name: str):
+    @intrinsic
+    def call(typingctx, a, b):
+        if a != types.float64 or b != types.float64:
+            return None
+        double = ir.DoubleType()
+
+        def codegen(context, builder, signature, args):
+            fn = builder.module.declare_intrinsic(name, (double,), fnty=ir.FunctionType(double, [double, double]))
+            return builder.call(fn, args)
+
+        return types.float64(types.float64, types.float64), codegen
+
+    return call
+
+
+maximum = _binary("llvm.maximum")
+maximum.__doc__ = "``max(a, b)`` of two float64 (NaN if either is NaN; +0 > −0): for compiled code only."
+minimum = _binary("llvm.minimum")
+minimum.__doc__ = "``min(a, b)`` of two float64 (NaN if either is NaN; −0 < +0): for compiled code only."
