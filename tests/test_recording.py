@@ -499,3 +499,53 @@ def test_readme_rerun_example(tmp_path, monkeypatch):
     rec = Recording(tmp_path / "recordings" / "continuous-2x15_5-axle_B_HDAF_120kmh.rrd")
     (text,) = rec.column("/summary", "TextDocument:text")
     assert "beam ×1000, road ×20" in text[0] and "beam ×1000, road ×20" in readme
+
+
+# ---------------------------------------------------------------------------
+# the console script ends its process without the interpreter's teardown
+# ---------------------------------------------------------------------------
+CONSOLE = ("import atexit, sys\n"
+           "atexit.register(lambda: print('exit handler ran'))\n"
+           "class Teardown:\n"
+           "    def __del__(self):\n"
+           "        print('interpreter teardown ran')\n"
+           "kept = Teardown()\n"
+           "from explorer.launch import console\n"
+           "sys.argv = ['vbi', *sys.argv[1:]]\n"
+           "console()\n")
+
+
+def test_the_console_script_writes_complete_outputs_and_skips_only_the_teardown(tmp_path, capsys):
+    import json
+    import subprocess
+    import sys
+
+    argv = ["run", "--approach", "5", "--speed", "60", "--json"]
+    proc = subprocess.run([sys.executable, "-c", CONSOLE, *argv, "--out", str(tmp_path / "script.npz"),
+                           "--rrd", str(tmp_path / "script.rrd")], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    script_json, handler = proc.stdout.rsplit("\n", 2)[0], proc.stdout.rsplit("\n", 2)[1]
+    assert handler == "exit handler ran" and "interpreter teardown ran" not in proc.stdout
+    assert main([*argv, "--out", str(tmp_path / "here.npz"), "--rrd", str(tmp_path / "here.rrd")]) == 0
+    here = json.loads(capsys.readouterr().out)
+    script = json.loads(script_json)
+    for key in ("elapsed_s", "out", "rrd"):
+        here.pop(key), script.pop(key)
+    assert script == here
+    with np.load(tmp_path / "script.npz") as a, np.load(tmp_path / "here.npz") as b:
+        assert sorted(a.files) == sorted(b.files)
+        for name in a.files:
+            np.testing.assert_array_equal(a[name], b[name])
+    ours, theirs = Recording(tmp_path / "script.rrd"), Recording(tmp_path / "here.rrd")
+    assert ours.entities == theirs.entities and len(ours.entities) > 5
+    for entity in ours.entities:
+        assert sum(c.num_rows for c in ours.chunks[entity]) == sum(c.num_rows for c in theirs.chunks[entity]), entity
+
+
+def test_the_console_script_keeps_argument_errors_status_2():
+    import subprocess
+    import sys
+
+    proc = subprocess.run([sys.executable, "-c", CONSOLE, "run", "--no-such-option"], capture_output=True, text=True)
+    assert proc.returncode == 2 and "unrecognized arguments: --no-such-option" in proc.stderr
+    assert proc.stdout == "exit handler ran\n"
