@@ -1,6 +1,12 @@
 """The chirp z-transform that evaluates a sum of cosines on a uniform grid exactly (Bluestein's algorithm).
 
 Used by :func:`engine.iso8608.iso8608_profiles`; the method and its accuracy are described there.
+
+The transforms are pocketfft's: ``numpy.fft`` for one or a few profiles and, from
+:data:`THREADED_BATCH` profiles on, ``scipy.fft`` with a thread per core. The two are the same
+pocketfft code and give the same numbers bit for bit (tests/test_road.py); ``scipy.fft`` is imported
+only for batches, so a process that crosses one profile at a time (``vbi run``, the explorer) does
+not import it and ``scipy.special`` behind it (about 0.1 s).
 """
 
 from __future__ import annotations
@@ -9,7 +15,31 @@ import functools
 import math
 
 import numpy as np
-import scipy.fft as _sfft
+
+THREADED_BATCH = 8   # profiles from which a batch's transforms run on every core (scipy.fft's workers)
+
+
+def next_fast_len(n: int) -> int:
+    """The smallest length ``m ≥ n`` whose prime factors are among 2, 3, 5, 7 and 11, the lengths pocketfft
+    transforms fastest: ``scipy.fft.next_fast_len(n)`` for complex data, without importing ``scipy.fft``."""
+    m = max(1, int(n))
+    while True:
+        k = m
+        for p in (2, 3, 5, 7, 11):
+            while k % p == 0:
+                k //= p
+        if k == 1:
+            return m
+        m += 1
+
+
+def _transform(work: np.ndarray, inverse: bool) -> np.ndarray:
+    """The FFT (or inverse) of every row of the complex array ``work``, in place where it can be."""
+    if work.shape[0] >= THREADED_BATCH:
+        import scipy.fft
+
+        return (scipy.fft.ifft if inverse else scipy.fft.fft)(work, axis=1, workers=-1, overwrite_x=True)
+    return (np.fft.ifft if inverse else np.fft.fft)(work, axis=1, out=work)
 
 
 def _frac_times(a: float, k2: np.ndarray) -> np.ndarray:
@@ -49,7 +79,7 @@ class _Bluestein:
         self.freqs = freqs
         self.dx = dx
         base = max(8192, 1 << (4 * n_waves - 1).bit_length())
-        length = min(base, _sfft.next_fast_len(n_samples + n_waves - 1))
+        length = min(base, next_fast_len(n_samples + n_waves - 1))
         self.L = length
         self.M = length - n_waves + 1
         dn = (freqs[-1] - freqs[0]) / (n_waves - 1)
@@ -58,7 +88,7 @@ class _Bluestein:
         self.chirp_in = _frac_times(half_a, i * i)  # cycles, added to each block's phases
         idx = np.arange(length)
         k = np.where(idx < self.M, idx, length - idx).astype(float)
-        self.kernel = _sfft.fft(np.exp(-2j * np.pi * _frac_times(half_a, k * k)))
+        self.kernel = np.fft.fft(np.exp(-2j * np.pi * _frac_times(half_a, k * k)))
         j = np.arange(self.M, dtype=float)
         phase = np.mod(_frac_times(half_a, j * j) + np.mod(j * (dx * freqs[0]), 1.0), 1.0)
         self.chirp_out = np.exp(2j * np.pi * phase)
@@ -78,8 +108,8 @@ class _Bluestein:
             phase = np.mod(np.mod(x_block * self.freqs, 1.0) + self.chirp_in, 1.0)
             np.multiply(amplitudes, np.exp(2j * np.pi * phase), out=work[:, :n_waves])
             work[:, n_waves:] = 0.0
-            spectrum = _sfft.fft(work, axis=1, workers=-1, overwrite_x=True)
+            spectrum = _transform(work, inverse=False)
             spectrum *= self.kernel
-            conv = _sfft.ifft(spectrum, axis=1, workers=-1, overwrite_x=True)[:, :count]
+            conv = _transform(spectrum, inverse=True)[:, :count]
             conv *= self.chirp_out[:count]
             out[:, j0 : j0 + count] = conv.real

@@ -220,12 +220,26 @@ def test_same_seed_identical_different_seed_different():
 
 
 def test_profile_k_alone_equals_profile_k_of_a_batch():
+    """Also the two transform paths: the batch of 10 runs on scipy.fft's threads, the chunk of 3 and the
+    profile alone on numpy.fft — the same pocketfft, bit for bit."""
+    from engine.bluestein import THREADED_BATCH
+
+    assert 3 < THREADED_BATCH <= 10
     batch = iso8608_profiles("B", -20.0, 180.0, n_profiles=10, seed=1)
     alone = iso8608_profiles("B", -20.0, 180.0, n_profiles=1, seed=1, first_index=7)
     chunk = iso8608_profiles("B", -20.0, 180.0, n_profiles=3, seed=1, first_index=6)
     assert np.array_equal(batch.heights[7], alone.heights[0])
     assert np.array_equal(batch.heights[6:9], chunk.heights)
     assert batch.gd_n0[7] == alone.gd_n0[0]
+
+
+def test_transform_lengths_are_scipys_fast_lengths():
+    import scipy.fft
+
+    from engine.bluestein import next_fast_len
+
+    for n in [1, 2, 13, 97, 1000, 8191, 8193, *range(20000, 20400), 123457, 2 ** 17 + 1]:
+        assert next_fast_len(n) == scipy.fft.next_fast_len(n), n
 
 
 def test_heights_do_not_depend_on_requested_range():
