@@ -35,7 +35,8 @@ The step:
    tyre compressions ``δ = P/K_t + r + w − y_d`` (m).
 
 What does not depend on the profile (ψ, ``G``, ``R``, ``A⁻¹`` …) is formed once per step by
-:func:`step_geometry`; :func:`advance` marches a block of steps for every profile.
+:func:`step_geometry`; :func:`advance` marches a block of steps for every profile, :func:`advance_one` for a
+single profile with bilateral tyres.
 
 Unilateral contact: a tyre whose end-of-step force would be negative, or whose wheel is above
 the surface (``δ < 0``), is out of contact for the step: it carries nothing (``F = 0``: the deck
@@ -43,15 +44,15 @@ loses the axle's load and the axle feels ``−P``, its weight) and its spring an
 step. A profile's step is repeated until its contact set is the one its own forces and gaps
 give, at most :data:`MAX_CONTACT_ITERATIONS` times (a step that does not settle is counted).
 
-Only :func:`advance` (and the reducers' residual step) release the interpreter lock: a thread
-that runs compiled code must win the lock back on return, so short calls keep it (the explorer
-streams scenes from other threads meanwhile).
+Only :func:`advance` and :func:`advance_one` (and the reducers' residual step) release the interpreter
+lock: a thread that runs compiled code must win the lock back on return, so short calls keep it (the
+explorer streams scenes from other threads meanwhile).
 
 Arrays hold the profile index last and contiguous and every inner loop runs over profiles, so
 a batch of profiles is computed in SIMD lanes. Tuples of arrays are unpacked once per call and
 there are no slice assignments: in numba both cost far more than the arithmetic of a step.
-:func:`advance` is compiled without numba's reference counting (``_nrt=False``, a numba
-target option): every array the kernel uses is allocated by the caller (:func:`step_buffers`,
+:func:`advance` and :func:`advance_one` are compiled without numba's reference counting (``_nrt=False``,
+a numba target option): every array the kernel uses is allocated by the caller (:func:`step_buffers`,
 :func:`geometry_buffers`) and outlives the call, so counting references — two atomic
 operations for every array passed to every function, several hundred per step — would only
 cost time (measured: half of a one-profile step).
@@ -759,45 +760,22 @@ def advance(t0, t1, scheme, deck, axles, path, heights, slopes, state, spare_bri
     ``state`` holds the state at ``t0`` (``g.psi`` the shapes under the axles there) and is left at
     ``t1``; ``spare_bridge``/``spare_vehicle`` have the shapes of ``state.bridge``/``state.vehicle``
     and are zero while the bridge is at rest. ``unilateral``: tyres may lift off; ``histories``:
-    write every output, else only what the moment envelope needs.
-
-    One profile with bilateral tyres calls a compiled copy of the step in which every profile loop is
-    known to run once (the same arithmetic; measured: a step before the deck 0.74 → 0.3 µs: the loops'
-    set-up, not their work, had set its pace). That copy is LLVM's inlining of the step at that call, which
-    its size limits decide: a batch product blocked four rows by four terms (7 % faster for 100 profiles)
-    made the step too large for it, and a one-profile march took 1.7× as long; numba's own inlining
-    (``inline="always"``) keeps the copy but doubled the kernel's compile time (first run 18 → 36 s).
+    write every output, else only what the moment envelope needs. One profile with bilateral tyres
+    has its own march, :func:`advance_one` (the same numbers).
     """
     bridge, vehicle, contact, q = state
-    _, eta_rate, _, _, _, out_vehicle, out_rate, out_contact, compression, road, deck_out, elements, shapes, \
-        unsettled, _ = out
-    element, shape, psi, psi0 = g.element, g.shape, g.psi, g.psi0
-    delta, r1, q1, w_deck = w.delta, w.r1, w.q1, w.w_deck
-    X, first_coupled = path.X, path.first_coupled
-    n_axles, n_p = contact.shape
-    n_p = uint64(n_p)
-    one = n_p == 1 and not unilateral
-    n_modes = bridge.shape[1]
-    n_v = vehicle.shape[1]
+    unsettled = out.unsettled
+    n_p = uint64(contact.shape[1])
     dynamic = axles.dof.shape[0] > 0
     # the next state is written into the spare buffers, which then become the current ones (no copies);
     # while the bridge is at rest nothing writes its buffers, so both stay zero
     current_bridge, current_vehicle, next_bridge, next_vehicle = bridge, vehicle, spare_bridge, spare_vehicle
     for t in range(t0, t1):
-        coupled = t >= first_coupled
-        if coupled or t == t0:        # before the deck the geometry (nothing on it) is the same every step
-            for i in range(n_axles):
-                for mode in range(n_modes):
-                    psi0[i, mode] = psi[i, mode]
-            step_geometry(X[t + 1], scheme, deck, axles, g)
+        coupled = _next_geometry(t, t0, scheme, deck, axles, path, g)
         current = State(current_bridge, current_vehicle, contact, q)
         row = t - t0
-        if one:
-            coupled_step(uint64(0), uint64(1), t, coupled, scheme, deck, axles, path, heights, slopes, current,
-                         next_bridge, next_vehicle, g, w, out, row)
-        else:
-            coupled_step(uint64(0), n_p, t, coupled, scheme, deck, axles, path, heights, slopes, current, next_bridge,
-                         next_vehicle, g, w, out, row)
+        coupled_step(uint64(0), n_p, t, coupled, scheme, deck, axles, path, heights, slopes, current, next_bridge,
+                     next_vehicle, g, w, out, row)
         if unilateral and dynamic:
             for p in range(n_p):
                 if not _settle_contact(p, t, coupled, scheme, deck, axles, path, heights, slopes, current,
@@ -805,45 +783,108 @@ def advance(t0, t1, scheme, deck, axles, path, heights, slopes, state, spare_bri
                     unsettled[p] += 1
         current_bridge, next_bridge = next_bridge, current_bridge
         current_vehicle, next_vehicle = next_vehicle, current_vehicle
-        # the other outputs at the step's end (η and the tyre forces are written by the step; before the deck
-        # only the vehicle's count: the bridge is at rest)
-        if coupled:
-            for i in range(n_axles):
-                elements[row, i] = element[i]
-                for d in range(4):
-                    shapes[row, i, d] = shape[i, d]
-        if dynamic:
-            for i in range(n_axles):
-                for p in range(n_p):
-                    q[i, p] = q1[i, p]
-        if histories:
-            if coupled:
-                for mode in range(n_modes):
-                    for p in range(n_p):
-                        eta_rate[row, mode, p] = current_bridge[1, mode, p]
-            for d in range(n_v):
-                for p in range(n_p):
-                    out_vehicle[row, d, p] = current_vehicle[0, d, p]
-                    out_rate[row, d, p] = current_vehicle[1, d, p]
-            for i in range(n_axles):
-                for p in range(n_p):
-                    out_contact[row, i, p] = contact[i, p]
-                    if dynamic:
-                        compression[row, i, p] = delta[i, p]
-                        road[row, i, p] = r1[i, p]
-                        deck_out[row, i, p] = w_deck[i, p]
-    if (t1 - t0) % 2 == 1:            # an odd number of swaps: the state at t1 is in the spare buffers
-        for s in range(3):
-            for mode in range(n_modes):
-                for p in range(n_p):
-                    x = bridge[s, mode, p]
-                    bridge[s, mode, p] = spare_bridge[s, mode, p]
-                    spare_bridge[s, mode, p] = x
-            for d in range(n_v):
-                for p in range(n_p):
-                    x = vehicle[s, d, p]
-                    vehicle[s, d, p] = spare_vehicle[s, d, p]
-                    spare_vehicle[s, d, p] = x
+        _keep_outputs(row, coupled, histories, dynamic, current_bridge, current_vehicle, contact, q, g, w, out)
+    _state_home(t1 - t0, state, spare_bridge, spare_vehicle)
+
+
+@njit(cache=True, nogil=True, _nrt=False)
+def advance_one(t0, t1, scheme, deck, axles, path, heights, slopes, state, spare_bridge, spare_vehicle, out,
+                histories, g, w):
+    """:func:`advance` for one profile with bilateral tyres (a single crossing: ``vbi run``, the explorer).
+
+    The same arithmetic, in a compiled copy of the step in which every profile loop is known to run
+    once (measured: a step before the deck 0.74 → 0.3 µs: the loops' set-up, not their work, had set
+    its pace). That copy is LLVM's inlining of the step at this call, which its size limits decide: a
+    batch product blocked four rows by four terms (7 % faster for 100 profiles) made the step too large
+    for it, and a one-profile march took 1.7× as long; numba's own inlining (``inline="always"``) keeps
+    the copy but doubled the kernel's compile time. A march of its own, so that a first single
+    crossing after installing compiles only this copy, not the batch's and the lift-off iteration's.
+    """
+    bridge, vehicle, contact, q = state
+    dynamic = axles.dof.shape[0] > 0
+    current_bridge, current_vehicle, next_bridge, next_vehicle = bridge, vehicle, spare_bridge, spare_vehicle
+    for t in range(t0, t1):
+        coupled = _next_geometry(t, t0, scheme, deck, axles, path, g)
+        current = State(current_bridge, current_vehicle, contact, q)
+        row = t - t0
+        coupled_step(uint64(0), uint64(1), t, coupled, scheme, deck, axles, path, heights, slopes, current,
+                     next_bridge, next_vehicle, g, w, out, row)
+        current_bridge, next_bridge = next_bridge, current_bridge
+        current_vehicle, next_vehicle = next_vehicle, current_vehicle
+        _keep_outputs(row, coupled, histories, dynamic, current_bridge, current_vehicle, contact, q, g, w, out)
+    _state_home(t1 - t0, state, spare_bridge, spare_vehicle)
+
+
+@njit(cache=True, _nrt=False, inline="always")   # the marches' own code: not a compile of its own
+def _next_geometry(t, t0, scheme, deck, axles, path, g):
+    """Whether step ``t`` moves the bridge; the step's geometry into ``g`` (``g.psi0`` ← the shapes at its start).
+    Before the deck the geometry (nothing on it) is the same every step: formed at the block's first step only."""
+    coupled = t >= path.first_coupled
+    if coupled or t == t0:
+        psi, psi0 = g.psi, g.psi0
+        for i in range(psi.shape[0]):
+            for mode in range(psi.shape[1]):
+                psi0[i, mode] = psi[i, mode]
+        step_geometry(path.X[t + 1], scheme, deck, axles, g)
+    return coupled
+
+
+@njit(cache=True, _nrt=False, inline="always")   # the marches' own code: not a compile of its own
+def _keep_outputs(row, coupled, histories, dynamic, bridge, vehicle, contact, q, g, w, out):
+    """Row ``row`` of ``out`` ← the outputs at the step's end that the step does not write itself (η and the tyre
+    forces it does; before the deck only the vehicle's count: the bridge is at rest), and ``q`` ← the road forces
+    at the step's end (the next step's start)."""
+    _, eta_rate, _, _, _, out_vehicle, out_rate, out_contact, compression, road, deck_out, elements, shapes, _, _ = out
+    element, shape = g.element, g.shape
+    delta, r1, q1, w_deck = w.delta, w.r1, w.q1, w.w_deck
+    n_axles, n_p = contact.shape
+    n_p = uint64(n_p)
+    if coupled:
+        for i in range(n_axles):
+            elements[row, i] = element[i]
+            for d in range(4):
+                shapes[row, i, d] = shape[i, d]
+    if dynamic:
+        for i in range(n_axles):
+            for p in range(n_p):
+                q[i, p] = q1[i, p]
+    if not histories:
+        return
+    if coupled:
+        for mode in range(bridge.shape[1]):
+            for p in range(n_p):
+                eta_rate[row, mode, p] = bridge[1, mode, p]
+    for d in range(vehicle.shape[1]):
+        for p in range(n_p):
+            out_vehicle[row, d, p] = vehicle[0, d, p]
+            out_rate[row, d, p] = vehicle[1, d, p]
+    for i in range(n_axles):
+        for p in range(n_p):
+            out_contact[row, i, p] = contact[i, p]
+            if dynamic:
+                compression[row, i, p] = delta[i, p]
+                road[row, i, p] = r1[i, p]
+                deck_out[row, i, p] = w_deck[i, p]
+
+
+@njit(cache=True, _nrt=False, inline="always")   # the marches' own code: not a compile of its own
+def _state_home(n_steps, state, spare_bridge, spare_vehicle):
+    """After a march of ``n_steps`` steps: an odd number of swaps left the end state in the spare buffers; swap
+    it back into ``state``."""
+    if n_steps % 2 == 0:
+        return
+    bridge, vehicle = state.bridge, state.vehicle
+    for s in range(3):
+        for mode in range(bridge.shape[1]):
+            for p in range(bridge.shape[2]):
+                x = bridge[s, mode, p]
+                bridge[s, mode, p] = spare_bridge[s, mode, p]
+                spare_bridge[s, mode, p] = x
+        for d in range(vehicle.shape[1]):
+            for p in range(vehicle.shape[2]):
+                x = vehicle[s, d, p]
+                vehicle[s, d, p] = spare_vehicle[s, d, p]
+                spare_vehicle[s, d, p] = x
 
 
 def geometry_buffers(n_axles: int, n_modes: int) -> Geometry:

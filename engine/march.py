@@ -238,10 +238,15 @@ def march(c: Crossing, reducer, contact: str = "bilateral", entry: np.ndarray | 
     out = _outputs(block, n_p, n_modes, n_axles, n_v, histories)
     w = kernel.step_buffers(n_axles, n_modes, n_v, n_p)
     spare_bridge, spare_vehicle = np.zeros_like(state.bridge), np.zeros_like(state.vehicle)
+    one = n_p == 1 and not unilateral        # a single crossing: its own compiled march (the same numbers)
     for start in range(t0, c.n_t - 1, block):
         stop = min(c.n_t - 1, start + block)
-        kernel.advance(start, stop, scheme, deck, axles, path, heights[0], heights[1], state, spare_bridge,
-                       spare_vehicle, out, unilateral, histories, g, w)
+        if one:
+            kernel.advance_one(start, stop, scheme, deck, axles, path, heights[0], heights[1], state, spare_bridge,
+                               spare_vehicle, out, histories, g, w)
+        else:
+            kernel.advance(start, stop, scheme, deck, axles, path, heights[0], heights[1], state, spare_bridge,
+                           spare_vehicle, out, unilateral, histories, g, w)
         reducer.add(start + 1, stop - start, out)
     return out.unsettled.copy()
 

@@ -309,7 +309,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     scenario = _scenario(args) if event is None else None
     out = _check_out(args.out)
     rrd = _check_rrd(args.rrd)
-    warm_up("run")     # load the compiled kernel (compile it, the first time) before the job's clock starts
+    # load the compiled kernel (compile it, the first time) before the job's clock starts
+    warm_up("run", contact=(event if event is not None else scenario).contact)
     if event is not None:
         from engine.traffic import run_event
 

@@ -63,12 +63,13 @@ def test_warm_up_leaves_nothing_to_compile_for_the_user_paths():
     result = json.loads(process.stdout.strip().splitlines()[-1])
     assert result["compiled"] == []
     assert result["after_use"] == result["after_warm_up"]
-    assert "engine.kernel.advance" in result["after_warm_up"] and "engine.reducers._envelope_block" in result["after_warm_up"]
+    for name in ("engine.kernel.advance", "engine.kernel.advance_one", "engine.reducers._envelope_block"):
+        assert name in result["after_warm_up"], name
     assert set(result["after_warm_up"].values()) == {1}, result["after_warm_up"]   # one specialisation each
 
 
 RUN_PATHS = """
-import dataclasses, json
+import dataclasses, json, sys
 from numba.core.event import install_recorder
 from numba.core.registry import CPUDispatcher
 from engine import approach, kernel, march, reducers
@@ -82,30 +83,34 @@ def loaded():   # compiled functions called from Python and their specialisation
     return {f"{m.__name__}.{name}": len(getattr(m, name).signatures) for m in (kernel, march, reducers, approach)
             for name in dir(m) if isinstance(getattr(m, name), CPUDispatcher) and getattr(m, name).signatures}
 
-warm_up("run")
+CONTACT = sys.argv[1]
+warm_up("run", contact=CONTACT)
 after_warm_up = loaded()
 base = Scenario(bridge=load_bridge("continuous-2x15"), vehicle=load_vehicle("5-axle"), speed=80 * KMH,
-                road=RoadSpec(roughness="B", seed=2), approach=10.0)
+                road=RoadSpec(roughness="B", seed=2), approach=10.0, contact=CONTACT)
 with install_recorder("numba:compile") as recorder:
-    for changes in ({}, {"contact": "unilateral"}, {"modes": "all"}, {"vehicle": load_vehicle("moving-force")},
+    for changes in ({}, {"modes": "all"}, {"vehicle": load_vehicle("moving-force")},
                     {"integrator": "newmark"}, {"road": RoadSpec(kind="bump", height=0.05, length=1.0)}):
         run_scenario(dataclasses.replace(base, **changes), n_profiles=1)
     for name in scenario_names():
-        run_event(load_event(name))
+        run_event(dataclasses.replace(load_event(name), contact=CONTACT))
 compiled = [e.data["dispatcher"].py_func.__qualname__ for _, e in recorder.buffer if e.is_start]
 print(json.dumps({"after_warm_up": after_warm_up, "after_use": loaded(), "compiled": compiled}))
 """
 
 
-def test_the_run_scope_of_warm_up_leaves_nothing_to_compile_for_a_run():
-    """``vbi run`` warms up only what a crossing with full histories reaches (``warm_up("run")``): after it, no
-    run of any kind (contact, modes, vehicle, integrator, road, the shipped several-vehicle events) compiles
-    anything."""
-    process = subprocess.run([sys.executable, "-c", RUN_PATHS], capture_output=True, text=True, cwd=ROOT,
+@pytest.mark.parametrize("contact", ["bilateral", "unilateral"])
+def test_the_run_scope_of_warm_up_leaves_nothing_to_compile_for_a_run(contact):
+    """``vbi run`` warms up only what a single crossing with full histories and its contact model reaches
+    (``warm_up("run", contact=...)``): after it, no run of any kind with that contact model (modes, vehicle,
+    integrator, road, the shipped several-vehicle events) compiles anything. With bilateral tyres that is the
+    one-profile march alone: neither the batch march nor the lift-off iteration is compiled or loaded."""
+    process = subprocess.run([sys.executable, "-c", RUN_PATHS, contact], capture_output=True, text=True, cwd=ROOT,
                              check=True)
     result = json.loads(process.stdout.strip().splitlines()[-1])
     assert result["compiled"] == [] and result["after_use"] == result["after_warm_up"]
-    assert "engine.kernel.advance" in result["after_warm_up"]
+    marches = {"engine.kernel.advance", "engine.kernel.advance_one"} & set(result["after_warm_up"])
+    assert marches == ({"engine.kernel.advance_one"} if contact == "bilateral" else {"engine.kernel.advance"})
     assert "engine.reducers._envelope_block" not in result["after_warm_up"]     # the sweeps' pass: not loaded
 
 
@@ -137,7 +142,7 @@ def test_warm_up_runs_before_the_job(command, monkeypatch, capsys):
 
     calls = []
 
-    def record(scope="all"):
+    def record(scope="all", contact="bilateral"):
         calls.append("warm_up")
         raise engine.warmup.KernelError("kernel: test stop")
 
