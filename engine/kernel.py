@@ -716,7 +716,7 @@ def _residual_here(R, F1, on, i, p):
     return s
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")   # inlined by numba into advance, its one caller: not a compile of its own
 def _settle_contact(p, t, coupled, scheme, deck, axles, path, heights, slopes, state, new_bridge, new_vehicle,
                     g, w, out, row):
     """Repeat profile ``p``'s step until its contact set is the one its end-of-step forces and gaps give
