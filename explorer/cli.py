@@ -465,7 +465,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":  # pragma: no cover
-    from explorer.launch import exit_now
+    from explorer.fast_exit import exit_now
 
     try:
         status = main()

@@ -8,17 +8,19 @@ as they are handed out. Workers that the study does not use (it was resumed from
 is small enough to run in this process) are ended, with their server, when the command ends. Every
 other command runs as it would without this.
 
-The script ends its process with :func:`exit_now` once the command has returned: its exit handlers
-run and its output is flushed, but the interpreter's own teardown — freeing every module and the
-compiled kernel's code, about 0.4–0.7 s that nobody waits for in a short command — is skipped.
+The script ends its process with :func:`explorer.fast_exit.exit_now` once the command has returned:
+its exit handlers run and its output is flushed, but the interpreter's own teardown — freeing every
+module and the compiled kernel's code, about 0.4–0.7 s that nobody waits for in a short command —
+is skipped.
 """
 
 from __future__ import annotations
 
-import atexit
 import os
 import sys
 from typing import NoReturn
+
+from explorer.fast_exit import exit_now
 
 for _variable in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):   # as explorer.cli does
     os.environ.setdefault(_variable, "1")
@@ -66,23 +68,9 @@ def main() -> int:
             stop_workers()
 
 
-def exit_now(status: int) -> NoReturn:
-    """End the process with exit ``status`` at once: run the exit handlers (:mod:`atexit`: worker pools,
-    logging, a Dask client …), flush standard output and error, then :func:`os._exit`, without the
-    interpreter's teardown. Every file a command writes is closed (and renamed into place) before it
-    returns, so nothing is lost."""
-    atexit._run_exitfuncs()
-    for stream in (sys.stdout, sys.stderr):
-        try:
-            stream.flush()
-        except (OSError, ValueError):    # a closed pipe or stream: nothing more can be written there
-            pass
-    os._exit(status)
-
-
 def console() -> NoReturn:
-    """The ``vbi`` console script: :func:`main`, then :func:`exit_now` with its status (an argument error's
-    status too; an unexpected exception ends the process as Python does)."""
+    """The ``vbi`` console script: :func:`main`, then :func:`~explorer.fast_exit.exit_now` with its status
+    (an argument error's status too; an unexpected exception ends the process as Python does)."""
     try:
         status = main()
     except SystemExit as exc:            # argparse: a bad argument or --help
