@@ -86,6 +86,18 @@ def scroll_into_view(locator, what: str) -> None:
     wait_for(scrolled, what=f"{what} scrolled into view")
 
 
+def element_screenshot(locator) -> bytes | None:
+    """A PNG of ``locator``'s element, or None if the page replaced the element while it was being taken (viser
+    redraws a plot's element when the server changes its options): a condition that compares screenshots then
+    waits for the next one."""
+    from playwright.sync_api import Error
+
+    try:
+        return locator.screenshot(timeout=5_000)
+    except Error:                       # detached meanwhile: the locator finds the new element next time
+        return None
+
+
 def wait_stream_passes(session, n: int = 10) -> None:
     """Wait until the session's streaming loop has run ``n`` more times (time passes for the scene)."""
     start = session.stream_passes
@@ -622,7 +634,7 @@ def test_plots_show_the_current_time_as_a_vertical_cursor_with_room_for_signed_l
     shots = [None]
 
     def settled():
-        previous, shots[0] = shots[0], canvas.screenshot()
+        previous, shots[0] = shots[0], element_screenshot(canvas)
         return previous is not None and previous == shots[0]
 
     wait_for(settled, what="the plot to be drawn")
@@ -687,8 +699,11 @@ def test_a_click_on_an_axle_in_the_legend_hides_and_shows_its_force(tab):
     scroll_into_view(canvas, "the contact plot")
     red, green, blue = (int(SERIES_COLOURS[0][k:k + 2], 16) for k in (1, 3, 5))     # axle 1's colour
 
-    def axle_1_pixels() -> int:
-        pixels = np.asarray(Image.open(io.BytesIO(canvas.screenshot())).convert("RGB")).astype(int)
+    def axle_1_pixels() -> int:             # -1: the plot's element was replaced while being taken
+        shot = element_screenshot(canvas)
+        if shot is None:
+            return -1
+        pixels = np.asarray(Image.open(io.BytesIO(shot)).convert("RGB")).astype(int)
         close = (np.abs(pixels[..., 0] - red) < 25) & (np.abs(pixels[..., 1] - green) < 25) \
             & (np.abs(pixels[..., 2] - blue) < 25)
         return int(close.sum())
