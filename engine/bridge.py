@@ -620,10 +620,10 @@ class _Assembly:
             self.M = M[np.ix_(free, free)]
 
     def solve(self) -> tuple[np.ndarray, np.ndarray]:
-        """The modes (:mod:`engine.eigen`): ``(omega, modes)``."""
+        """The modes (:mod:`engine.eigen`): ``(omega, modes)``; a dense model's refined (:func:`engine.eigen.refine_modes`)."""
         if self.sparse:
             return eigen.sparse_modes(self.K, self.M, min(eigen.INITIAL_SPARSE_MODES, len(self.free) - 1))
-        return eigen.dense_modes(self.K, self.M)
+        return eigen.refine_modes(self.K, self.M, *eigen.dense_modes(self.K, self.M))
 
     def finish(self, omega: np.ndarray, modes: np.ndarray) -> BridgeModel:
         """The model with its modes, Rayleigh damping and moment operator."""

@@ -12,6 +12,13 @@
 
 Both return the circular frequencies ``ω`` (rad/s) ascending and the mass-normalised mode shapes
 (``Φᵀ M Φ = I``; the sign of each mode is arbitrary).
+
+A dense solution is then refined (:func:`refine_modes`): LAPACK's eigenvalues are accurate to about
+ε·λ_max in absolute terms, so the lowest ones — those that carry a crossing's response — only to
+ε·λ_max/λ_min relative (a beam's stiffest modes are 10⁷ times stiffer than its first: measured
+8.7e-10 for ``simply-supported-15``'s ω₁²), and with them the modes' static response ``Φ Ω⁻² Φᵀ``
+missed ``K⁻¹`` by up to 9e-10. One refinement step brings both to the accuracy of ``K⁻¹`` itself
+(a few 1e-12).
 """
 
 from __future__ import annotations
@@ -28,6 +35,7 @@ import scipy.sparse.linalg
 
 DENSE_DOF_LIMIT = 1500      # free DOFs up to which every mode is computed densely (all presets, explorer layouts)
 INITIAL_SPARSE_MODES = 12   # modes a sparse model solves when it is built (reports list 10)
+REFINE_TOLERANCE = 1e-13    # relative eigenvalue error (estimated) above which refine_modes refines a mode
 DENSE_FRACTION = 0.25       # a sparse model asked for more than this share of its modes solves them all densely
 
 
@@ -53,6 +61,52 @@ def dense_modes(K: np.ndarray, M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.sqrt(np.maximum(omega2, 0.0)), np.ascontiguousarray(a)
 
 
+def refine_modes(K: np.ndarray, M: np.ndarray, omega: np.ndarray, modes: np.ndarray,
+                 tolerance: float = REFINE_TOLERANCE) -> tuple[np.ndarray, np.ndarray]:
+    """Every mode of ``K`` (N/m), ``M`` (kg), dense arrays, refined from an approximate full set ``omega``
+    (rad/s) ascending, ``modes`` (n, n) mass-normalised (:func:`dense_modes`): ``(omega (n,) rad/s
+    ascending, modes (n, n))``, mass-normalised.
+
+    A solver whose eigenvalues are accurate to about ``ε λ_max`` leaves mode j a relative error of about
+    ``ε λ_max / λ_j``; the modes where that exceeds ``tolerance`` — the lowest ones — are refined, the
+    others kept. One step of Ogita and Aishima's iterative refinement of a symmetric eigendecomposition,
+    for the generalised problem ``K φ = λ M φ`` and those columns j only: with ``S = XᵀKX_j`` and
+    ``R = I − XᵀMX_j``, ``λ̃_j = S_jj / (1 − R_jj)`` and ``X_j ← X_j + Σ_i X_i E_ij``,
+    ``E_ij = (S_ij + λ̃_j R_ij) / (λ̃_j − λ_i)`` for every mode i whose eigenvalue is further from λ̃_j than
+    the products' own error ``δ = 2 (‖S − diag λ̃‖ + λ_max ‖R‖)`` (Frobenius norms), ``E_ij = R_ij / 2``
+    otherwise (a cluster's modes are only kept orthogonal). The refined modes are then made exactly
+    mass-orthonormal again lowest first (``X_j ← X_j C⁻¹``, ``CᵀC = X_jᵀMX_j``, Cholesky: a mode changes
+    only by the lower ones), and each refined ``λ`` is its mode's Rayleigh quotient ``φᵀKφ / φᵀMφ``.
+    Measured on the presets: the modal flexibility ``Φ Ω⁻² Φᵀ`` against ``K⁻¹`` from 5–9e-10 to about
+    1e-11, ω₁² from 8.7e-10 to 3e-12 (against Rayleigh quotients summed in 80-bit precision).
+    """
+    lam = np.asarray(omega, dtype=float) ** 2
+    X = np.array(modes, dtype=float)
+    n = X.shape[1]
+    m = int(np.count_nonzero(np.finfo(float).eps * lam[-1] > tolerance * lam))
+    if m == 0:
+        return np.asarray(omega, dtype=float), np.ascontiguousarray(X)
+    low = X[:, :m]
+    S = X.T @ (K @ low)                                                 # (n, m)
+    R = np.eye(n, m) - X.T @ (M @ low)
+    S[:m], R[:m] = 0.5 * (S[:m] + S[:m].T), 0.5 * (R[:m] + R[:m].T)
+    refined = np.diag(S[:m]) / (1.0 - np.diag(R[:m]))
+    others = np.concatenate([refined, lam[m:]])
+    off = S.copy()
+    off[np.arange(m), np.arange(m)] = 0.0
+    delta = 2.0 * (np.linalg.norm(off) + lam[-1] * np.linalg.norm(R))
+    gap = refined[None, :] - others[:, None]                            # gap[i, j] = λ̃_j − λ_i
+    apart = np.abs(gap) > delta
+    E = np.where(apart, (S + R * refined[None, :]) / np.where(apart, gap, 1.0), 0.5 * R)
+    low = low + X @ E
+    factor = scipy.linalg.cholesky(low.T @ (M @ low), lower=False)      # X_jᵀMX_j = CᵀC, C upper triangular
+    low = scipy.linalg.solve_triangular(factor, low.T, trans="T", lower=False).T       # X_j C⁻¹
+    lam[:m] = np.einsum("ij,ij->j", low, K @ low) / np.einsum("ij,ij->j", low, M @ low)
+    X[:, :m] = low
+    order = np.argsort(lam, kind="stable")
+    return np.sqrt(np.maximum(lam[order], 0.0)), np.ascontiguousarray(X[:, order])
+
+
 def _doubles(array: np.ndarray):
     return array.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
 
@@ -74,10 +128,12 @@ def _dsygvd():
 def sparse_modes(K, M, n_modes: int) -> tuple[np.ndarray, np.ndarray]:
     """The lowest ``n_modes`` modes of sparse ``K`` (N/m), ``M`` (kg): ``(omega (n_modes,) rad/s,
     modes (n, n_modes))``, mass-normalised. Shift-invert Lanczos about 0 from a fixed starting
-    vector (reproducible); for more than :data:`DENSE_FRACTION` of the modes, all densely."""
+    vector (reproducible; shift-invert resolves the lowest modes to about ε relative, no refinement needed);
+    for more than :data:`DENSE_FRACTION` of the modes, all densely (and refined, :func:`refine_modes`)."""
     n = K.shape[0]
     if n_modes > DENSE_FRACTION * n:
-        omega, modes = dense_modes(K.toarray(), M.toarray())
+        dense_K, dense_M = K.toarray(), M.toarray()
+        omega, modes = refine_modes(dense_K, dense_M, *dense_modes(dense_K, dense_M))
         return omega[:n_modes], np.ascontiguousarray(modes[:, :n_modes])
     start = np.random.default_rng(0).standard_normal(n)
     omega2, modes = scipy.sparse.linalg.eigsh(K.tocsc(), k=n_modes, M=M.tocsc(), sigma=0.0, which="LM", v0=start,

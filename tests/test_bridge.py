@@ -118,6 +118,70 @@ def test_dense_modes_are_scipys_divide_and_conquer_modes_exactly(double):
     assert np.array_equal(omega, np.sqrt(omega2)) and np.array_equal(modes, reference)
 
 
+@pytest.mark.parametrize("name", ["simply-supported-15", "continuous-2x15", "continuous-3x15"])
+def test_the_modes_static_response_is_the_stiffness_inverse_to_its_own_accuracy(name):
+    """``Φ Ω⁻² Φᵀ = K⁻¹`` (every mode kept). LAPACK's eigenvalues carry absolute errors of about ε·λ_max, so
+    unrefined the lowest modes' frequencies are off by ε·λ_max/λ₁ relative (λ_max/λ₁ ≈ 2e7 here) and the
+    modes' flexibility missed ``K⁻¹`` by 5–9e-10 (measured); refined (``engine.eigen.refine_modes``) it is as
+    accurate as the Cholesky solve itself. The reference is ``K⁻¹`` from a Cholesky factor, improved by one
+    step of iterative refinement (residual ``I − K X`` in double)."""
+    model = build_bridge_model(load_bridge(name))
+    K = model.K
+    inverse = scipy.linalg.cho_solve(scipy.linalg.cho_factor(K), np.eye(K.shape[0]))
+    inverse += scipy.linalg.cho_solve(scipy.linalg.cho_factor(K), np.eye(K.shape[0]) - K @ inverse)
+    modal = (model.modes / model.omega**2) @ model.modes.T
+    scale = np.abs(inverse).max()
+    assert np.abs(modal - inverse).max() < 3e-11 * scale
+    raw_omega, raw_modes = eigen.dense_modes(K, model.M)
+    raw = (raw_modes / raw_omega**2) @ raw_modes.T
+    assert np.abs(raw - inverse).max() > 10 * np.abs(modal - inverse).max()   # what the refinement is for
+
+
+def test_refined_modes_stay_mass_orthonormal_ascending_eigenpairs():
+    """The refined set is still an eigendecomposition: ``ΦᵀMΦ = I``, ``ΦᵀKΦ = Ω²`` (to round-off of
+    λ_max), ascending, each residual ``Kφ − ω²Mφ`` as small as LAPACK's own; only the low modes changed."""
+    model = build_bridge_model(load_bridge("continuous-2x15"))
+    K, M, omega, modes = model.K, model.M, model.omega, model.modes
+    n = len(omega)
+    assert np.all(np.diff(omega) > 0)
+    assert np.abs(modes.T @ M @ modes - np.eye(n)).max() < 1e-13
+    assert np.abs(modes.T @ K @ modes - np.diag(omega**2)).max() < 1e-13 * omega[-1] ** 2
+    raw_omega, raw_modes = eigen.dense_modes(K, M)
+    residual = np.abs(K @ modes - (M @ modes) * omega**2).max(axis=0)
+    raw_residual = np.abs(K @ raw_modes - (M @ raw_modes) * raw_omega**2).max(axis=0)
+    assert np.all(residual <= 2 * raw_residual.max())
+    changed = np.flatnonzero(omega != raw_omega)
+    assert 0 < len(changed) < n // 2 and changed.max() < n // 2      # the lowest modes, whose error is relative
+    assert np.array_equal(modes[:, n // 2:], raw_modes[:, n // 2:])
+
+
+def test_refinement_of_repeated_eigenvalues_keeps_the_modes_orthonormal():
+    """Two identical, uncoupled beams: every eigenvalue twice, so LAPACK returns some basis of each
+    two-dimensional eigenspace. The refined set is still an orthonormal set of eigenpairs (each pair the
+    single beam's), its flexibility ``K⁻¹``."""
+    single = build_bridge_model(load_bridge("simply-supported-15"))
+    K, M = scipy.linalg.block_diag(single.K, single.K), scipy.linalg.block_diag(single.M, single.M)
+    omega, modes = eigen.refine_modes(K, M, *eigen.dense_modes(K, M))
+    n = len(omega)
+    assert np.all(np.isfinite(modes)) and np.all(np.diff(omega) >= 0)
+    assert np.allclose(omega[0::2], omega[1::2], rtol=1e-12) and np.allclose(omega[0::2], single.omega, rtol=1e-11)
+    assert np.abs(modes.T @ M @ modes - np.eye(n)).max() < 1e-13
+    assert np.abs(K @ modes - (M @ modes) * omega**2).max() < 1e-13 * np.abs(K).max()
+    inverse = scipy.linalg.cho_solve(scipy.linalg.cho_factor(K), np.eye(n))
+    modal = (modes / omega**2) @ modes.T
+    assert np.abs(modal - inverse).max() < 3e-11 * np.abs(inverse).max()
+
+
+def test_refinement_only_orthogonalises_modes_closer_than_its_own_error():
+    """The refinement's corrections divide by the gaps between eigenvalues; two modes closer than the
+    products' own error are only made orthogonal. Here an exactly repeated eigenvalue (4, twice) with a
+    basis that is not orthogonal: the gap is exactly zero, and dividing by it would give NaN."""
+    approx = np.array([[1.0, 1e-9], [0.0, 1.0]])
+    omega, modes = eigen.refine_modes(4.0 * np.eye(2), np.eye(2), np.array([2.0, 2.0]), approx, tolerance=0.0)
+    assert np.all(np.isfinite(modes)) and np.array_equal(omega, [2.0, 2.0])
+    assert np.abs(modes.T @ modes - np.eye(2)).max() < 1e-15
+
+
 def test_a_started_model_solves_its_modes_beside_the_caller_and_is_the_built_model(monkeypatch):
     """``start_bridge_model`` returns before the modes are solved (a crossing makes its road meanwhile):
     the solve here waits until the caller has gone on, so a solve in the caller's thread fails."""

@@ -94,8 +94,9 @@ def test_fast_equals_dense_three_spans(three_span, name):
 def test_fast_equals_dense_preset_two_span_two_axle_100kmh():
     """The paper's case: continuous-2x15, 2-axle truck, 100 km/h, 100 m approach, Δt = 2 ms.
 
-    Round-off floor here: with 0.5 m elements one static solve K⁻¹f by a direct solver and by
-    the (all-mode) eigen-decomposition already differ by ~4e-10 in the moments, so 1e-9 is tight.
+    With 0.5 m elements one static solve K⁻¹f by a direct solver and by LAPACK's all-mode
+    eigen-decomposition differed by ~4e-10 in the moments; with the refined modes
+    (``engine.eigen.refine_modes``) by about 5e-12, and the whole crossing agrees to about 1e-10.
     """
     model = build_bridge_model(load_bridge("continuous-2x15"))
     veh = load_vehicle("2-axle")

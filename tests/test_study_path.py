@@ -156,14 +156,12 @@ def test_road_extent_does_not_depend_on_speed():
 @pytest.mark.parametrize("vehicle", ["2-axle", "5-axle"])
 def test_study_factors_equal_the_dense_solution_for_the_paper_pairs(bridge, vehicle):
     """The published study's pairs, two speeds each: the study path (batch of two profiles, approach
-    as a linear map) against the plain coupled solution assembled in physical coordinates.
+    as a linear map) against the plain coupled solution assembled in physical coordinates, to 1e-9.
 
-    To 3e-9 relative, not 1e-9: the all-modes moments are a sum over 119 modes whose last bits follow
-    the order of BLAS's sums, which OpenBLAS chooses by CPU. Measured for the 5-axle truck on
-    ``simply-supported-15`` at 60 km/h: 1.08e-9 from the dense solution on an AMD Zen 3 machine (within
-    1e-9 on an Intel Xeon), and with OpenBLAS's kernels forced in turn (``OPENBLAS_CORETYPE``) the
-    engine's factor moved by up to 3.3e-9 (Sandybridge −7.3e-10, Haswell +1.08e-9, generic +2.4e-9)
-    while the dense solver's moved by 3e-11 and LAPACK's eigen drivers (gvd, gv, gvx) by 5e-12."""
+    Before the modes were refined (``engine.eigen.refine_modes``) this needed 3e-9: LAPACK's ω₁² of
+    ``simply-supported-15`` was off by 8.7e-10 (its error is about ε·λ_max, λ_max/λ₁ ≈ 2e7), the 5-axle
+    truck's factor at 60 km/h by 1.08e-9 on an AMD Zen 3 machine, and by up to 3.3e-9 with OpenBLAS's
+    kernels forced in turn; refined, the all-modes crossings of these pairs are within 1e-10."""
     from engine.factors import amplification_factors, static_envelope
     from engine.simulate import Envelope
 
@@ -178,7 +176,7 @@ def test_study_factors_equal_the_dense_solution_for_the_paper_pairs(bridge, vehi
         dense = simulate_dense(model, v, speed, road.select(1), 5.0, wilson())
         reference = amplification_factors(model, Envelope.from_run(dense), static)
         for name, value in reference.values.items():
-            assert row[name][1] == pytest.approx(value[0], rel=3e-9), (name, speed_kmh)
+            assert row[name][1] == pytest.approx(value[0], rel=1e-9), (name, speed_kmh)
         assert row["max_sagging_x"][1] == reference.max_total_sagging_x[0]
         assert row["max_hogging_x"][1] == reference.max_total_hogging_x[0]
 
