@@ -12,6 +12,7 @@ from __future__ import annotations
 import os
 import platform
 import statistics
+import sys
 import time
 
 from engine.validation import parse_integer
@@ -63,13 +64,12 @@ def run_benchmarks(repeat: int = 7, startup: bool = False) -> dict:
 
 
 def process_startup(repeat: int = 3) -> dict:
-    """Wall time (s) of whole ``vbi run`` processes (default case): with an empty numba cache folder
-    (everything compiled, as after a fresh install) and with the warm cache."""
+    """Wall time (s) of whole ``vbi run`` processes (default case), as the console script starts them: with an
+    empty numba cache folder (everything compiled, as after a fresh install) and with the warm cache."""
     import subprocess
-    import sys
     import tempfile
 
-    command = [sys.executable, "-m", "explorer.cli", "run", "--json"]
+    command = startup_command()
 
     def once(env: dict | None) -> float:
         start = time.perf_counter()
@@ -82,7 +82,22 @@ def process_startup(repeat: int = 3) -> dict:
             cold.append(once(os.environ | {"NUMBA_CACHE_DIR": folder}))
     warm = [once(None) for _ in range(repeat)]
     return {"cold_cache_s": statistics.median(cold), "cold_target_s": 20.0,
-            "warm_cache_s": statistics.median(warm), "warm_target_s": 1.0, "repeat": repeat}
+            "warm_cache_s": statistics.median(warm), "warm_target_s": 1.0, "repeat": repeat,
+            "bytecode_cache": bytecode_cache()}
+
+
+def startup_command() -> list[str]:
+    """What the ``vbi`` console script runs for ``vbi run --json``, with this interpreter (``python -m explorer.cli``
+    would compile the command line's module from source every time: Python caches no bytecode for a script's
+    main module)."""
+    return [sys.executable, "-c", "from explorer.launch import console; console()", "run", "--json"]
+
+
+def bytecode_cache() -> bool:
+    """Whether Python writes its compiled bytecode (``__pycache__``): off (``PYTHONDONTWRITEBYTECODE`` set, or
+    ``-B``), a process whose package was installed editable compiles every module of the engine from source
+    each time it starts, about 0.1 s here."""
+    return not (sys.dont_write_bytecode or os.environ.get("PYTHONDONTWRITEBYTECODE"))
 
 
 def format_text(results: dict) -> str:
@@ -104,6 +119,9 @@ def format_text(results: dict) -> str:
         st = results["startup"]
         lines.append(f"  whole `vbi run` process: cold compile cache {st['cold_cache_s']:.1f} s (target <= "
                      f"{st['cold_target_s']:.0f} s), warm {st['warm_cache_s']:.2f} s (target <= {st['warm_target_s']:.0f} s)")
+        if not st.get("bytecode_cache", True):
+            lines.append("  (Python's bytecode cache is off, PYTHONDONTWRITEBYTECODE: each process compiles the "
+                         "engine's sources, about 0.1 s of the figures)")
     return "\n".join(lines)
 
 

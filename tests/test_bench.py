@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 
 import pytest
 
@@ -38,6 +40,32 @@ def test_bench_study_covers_the_whole_job(capsys):
     assert data["simulations_per_s"] == pytest.approx(study["n_simulations"] / data["compute_s"])
     assert main(["bench", "--study", "--profiles", "1", "--speeds", "120", "--workers", "1"]) == 0
     assert "a reduced study: the 10 s target is for the whole paper study" in capsys.readouterr().out
+
+
+def test_startup_runs_what_the_console_script_runs_and_says_when_bytecode_is_not_cached(monkeypatch):
+    """The startup figures time ``vbi run --json`` as the console script starts it (its JSON on stdout, exit 0),
+    and the text says when Python's bytecode cache is off (every process then compiles the engine's sources)."""
+    from explorer import bench
+
+    done = subprocess.run(bench.startup_command(), capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    assert "factors" in json.loads(done.stdout)
+    monkeypatch.setenv("PYTHONDONTWRITEBYTECODE", "1")
+    assert not bench.bytecode_cache()
+    monkeypatch.delenv("PYTHONDONTWRITEBYTECODE")
+    monkeypatch.setattr(sys, "dont_write_bytecode", False)
+    assert bench.bytecode_cache()
+    results = {"machine": {"cores": 2, "cpu": "x", "python": "3"},
+               "case": {"bridge": "b", "vehicle": "v", "speed_kmh": 1.0, "roughness": "B", "approach_m": 1.0,
+                        "dt_s": 0.002, "n_steps": 1, "modes_default": 1, "modes_all": 2},
+               "crossing_1_profile": {"median_s": 1.0, "min_s": 1.0, "target_s": 1.0},
+               "crossing_1_profile_all_modes": {"median_s": 1.0, "min_s": 1.0, "target_s": 1.0},
+               "crossing_100_profiles": {"median_s": 1.0, "min_s": 1.0, "target_s": 1.0, "simulations_per_s": 1.0},
+               "startup": {"cold_cache_s": 1.0, "cold_target_s": 20.0, "warm_cache_s": 1.0, "warm_target_s": 1.0,
+                           "repeat": 1, "bytecode_cache": True}}
+    assert "bytecode cache is off" not in bench.format_text(results)
+    results["startup"]["bytecode_cache"] = False
+    assert "bytecode cache is off" in bench.format_text(results)
 
 
 @pytest.mark.parametrize("argv, message", [
