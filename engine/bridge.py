@@ -620,14 +620,19 @@ class _Assembly:
             self.M = M[np.ix_(free, free)]
 
     def solve(self) -> tuple[np.ndarray, np.ndarray]:
-        """The modes (:mod:`engine.eigen`): ``(omega, modes)``; a dense model's refined (:func:`engine.eigen.refine_modes`)."""
+        """The modes (:mod:`engine.eigen`): ``(omega, modes)``, a dense model's as LAPACK gives them (:meth:`finish`
+        refines them)."""
         if self.sparse:
             return eigen.sparse_modes(self.K, self.M, min(eigen.INITIAL_SPARSE_MODES, len(self.free) - 1))
-        return eigen.refine_modes(self.K, self.M, *eigen.dense_modes(self.K, self.M))
+        return eigen.dense_modes(self.K, self.M)
 
     def finish(self, omega: np.ndarray, modes: np.ndarray) -> BridgeModel:
-        """The model with its modes, Rayleigh damping and moment operator."""
+        """The model with its modes (:meth:`solve`'s; a dense model's refined here, :func:`engine.eigen.refine_modes`,
+        in the caller's thread: measured, as fast as in the solver's thread beside a crossing's road generation,
+        about 5 % of a crossing), Rayleigh damping and moment operator."""
         bridge, M, K = self.bridge, self.M, self.K
+        if not self.sparse:
+            omega, modes = eigen.refine_modes(K, M, omega, modes)
         zeta = bridge.damping_ratio
         if len(omega) >= 2:
             w1, w2 = omega[0], omega[1]

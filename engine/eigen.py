@@ -99,12 +99,15 @@ def refine_modes(K: np.ndarray, M: np.ndarray, omega: np.ndarray, modes: np.ndar
     apart = np.abs(gap) > delta
     E = np.where(apart, (S + R * refined[None, :]) / np.where(apart, gap, 1.0), 0.5 * R)
     low = low + X @ E
-    factor = scipy.linalg.cholesky(low.T @ (M @ low), lower=False)      # X_jᵀMX_j = CᵀC, C upper triangular
-    low = scipy.linalg.solve_triangular(factor, low.T, trans="T", lower=False).T       # X_j C⁻¹
+    # X_jᵀMX_j = CᵀC, C upper triangular; X_j C⁻¹ (finite operands: LAPACK's modes and their products)
+    factor = scipy.linalg.cholesky(low.T @ (M @ low), lower=False, check_finite=False)
+    low = scipy.linalg.solve_triangular(factor, low.T, trans="T", lower=False, check_finite=False).T
     lam[:m] = np.einsum("ij,ij->j", low, K @ low) / np.einsum("ij,ij->j", low, M @ low)
     X[:, :m] = low
-    order = np.argsort(lam, kind="stable")
-    return np.sqrt(np.maximum(lam[order], 0.0)), np.ascontiguousarray(X[:, order])
+    if np.any(np.diff(lam) < 0.0):                                      # a refined mode passed a neighbour
+        order = np.argsort(lam, kind="stable")
+        lam, X = lam[order], np.ascontiguousarray(X[:, order])
+    return np.sqrt(np.maximum(lam, 0.0)), X
 
 
 def _doubles(array: np.ndarray):
