@@ -161,7 +161,8 @@ def test_study_factors_equal_the_dense_solution_for_the_paper_pairs(bridge, vehi
     Before the modes were refined (``engine.eigen.refine_modes``) this needed 3e-9: LAPACK's ω₁² of
     ``simply-supported-15`` was off by 8.7e-10 (its error is about ε·λ_max, λ_max/λ₁ ≈ 2e7), the 5-axle
     truck's factor at 60 km/h by 1.08e-9 on an AMD Zen 3 machine, and by up to 3.3e-9 with OpenBLAS's
-    kernels forced in turn; refined, the all-modes crossings of these pairs are within 1e-10."""
+    kernels forced in turn; refined, these factors are within 5.4e-11 of the dense solution whichever of
+    OpenBLAS's kernels (Haswell, Sandybridge, Prescott, Zen) is forced."""
     from engine.factors import amplification_factors, static_envelope
     from engine.simulate import Envelope
 
