@@ -29,16 +29,19 @@ def models():
 
 
 def test_the_sparse_model_has_the_dense_models_lowest_modes(models):
+    """Shift-invert Lanczos resolves the lowest modes to about ε relative and the dense model refines LAPACK's
+    (``engine.eigen.refine_modes``): two independent solutions, equal to 1e-11 (measured 3e-13; LAPACK's
+    unrefined frequencies were 3.2e-10 off)."""
     dense, sparse = models
     assert not dense.sparse and sparse.sparse and sparse.n_solved == 12 and dense.n_solved == dense.n_free
-    np.testing.assert_allclose(sparse.omega, dense.omega[:12], rtol=1e-9)
-    assert sparse.alpha == pytest.approx(dense.alpha, rel=1e-9) and sparse.beta == pytest.approx(dense.beta, rel=1e-9)
+    np.testing.assert_allclose(sparse.omega, dense.omega[:12], rtol=1e-11)
+    assert sparse.alpha == pytest.approx(dense.alpha, rel=1e-11) and sparse.beta == pytest.approx(dense.beta, rel=1e-11)
     M = dense.M
     np.testing.assert_allclose(np.einsum("ij,ij->j", sparse.modes, M @ sparse.modes), 1.0, rtol=1e-12)   # mass-normalised
     np.testing.assert_allclose(np.abs(np.einsum("ij,ij->j", sparse.modes, M @ dense.modes[:, :12])), 1.0, atol=1e-9)
     sparse.solve_modes(40)
     assert sparse.n_solved == 40
-    np.testing.assert_allclose(sparse.omega, dense.omega[:40], rtol=1e-9)
+    np.testing.assert_allclose(sparse.omega, dense.omega[:40], rtol=1e-11)
 
 
 def test_the_sturm_count_counts_the_modes_below_a_frequency(models):
@@ -75,11 +78,11 @@ def test_a_crossing_on_the_sparse_model_equals_the_dense_one(models, modes):
             for m in (dense, sparse)]
     assert runs[0].n_modes == runs[1].n_modes == (36 if modes == "auto" else 20)
     scale = np.abs(runs[0].moments).max()
-    np.testing.assert_allclose(runs[1].moments, runs[0].moments, rtol=0, atol=1e-8 * scale)
+    np.testing.assert_allclose(runs[1].moments, runs[0].moments, rtol=0, atol=1e-10 * scale)   # measured 1.6e-12
     factors = [amplification_factors(m, Envelope.from_run(r), static_envelope(m, vehicle)).values
                for m, r in zip((dense, sparse), runs)]
     for name, values in factors[0].items():
-        np.testing.assert_allclose(factors[1][name], values, rtol=1e-8, err_msg=name)
+        np.testing.assert_allclose(factors[1][name], values, rtol=1e-10, err_msg=name)
 
 
 def test_a_hundred_span_bridge_answers_vbi_info(tmp_path, capsys):
