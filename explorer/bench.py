@@ -96,7 +96,7 @@ def startup_command() -> list[str]:
 def bytecode_cache() -> bool:
     """Whether Python writes its compiled bytecode (``__pycache__``): off (``PYTHONDONTWRITEBYTECODE`` set, or
     ``-B``), a process whose package was installed editable compiles every module of the engine from source
-    each time it starts, about 0.1 s here."""
+    each time it starts (measured here: 4.5 % of a warm ``vbi run``, a few hundredths of a second)."""
     return not (sys.dont_write_bytecode or os.environ.get("PYTHONDONTWRITEBYTECODE"))
 
 
@@ -121,7 +121,7 @@ def format_text(results: dict) -> str:
                      f"{st['cold_target_s']:.0f} s), warm {st['warm_cache_s']:.2f} s (target <= {st['warm_target_s']:.0f} s)")
         if not st.get("bytecode_cache", True):
             lines.append("  (Python's bytecode cache is off, PYTHONDONTWRITEBYTECODE: each process compiles the "
-                         "engine's sources, about 0.1 s of the figures)")
+                         "engine's sources, a few hundredths of a second)")
     return "\n".join(lines)
 
 
