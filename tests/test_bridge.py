@@ -6,6 +6,7 @@ Units SI; a downward unit load gives negative deflection; moments sagging positi
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import re
 import subprocess
@@ -135,6 +136,20 @@ def test_the_modes_static_response_is_the_stiffness_inverse_to_its_own_accuracy(
     raw_omega, raw_modes = eigen.dense_modes(K, model.M)
     raw = (raw_modes / raw_omega**2) @ raw_modes.T
     assert np.abs(raw - inverse).max() > 10 * np.abs(modal - inverse).max()   # what the refinement is for
+
+
+def test_the_refinement_helps_most_where_lapack_is_worst():
+    """Unequal long spans (60, 20 and 60 m, 558 free DOFs): LAPACK's modal flexibility misses ``K⁻¹`` by
+    1.6e-7 (measured), the refined one by 4e-10 — the rounding of the products themselves, ``cond K`` ≈ 6e7."""
+    bridge = dataclasses.replace(load_bridge("simply-supported-15"), spans=(60.0, 20.0, 60.0), name="unequal")
+    model = build_bridge_model(bridge)
+    K = model.K
+    inverse = scipy.linalg.cho_solve(scipy.linalg.cho_factor(K), np.eye(K.shape[0]))
+    scale = np.abs(inverse).max()
+    refined = np.abs((model.modes / model.omega**2) @ model.modes.T - inverse).max()
+    raw_omega, raw_modes = eigen.dense_modes(K, model.M)
+    raw = np.abs((raw_modes / raw_omega**2) @ raw_modes.T - inverse).max()
+    assert refined < 2e-9 * scale and raw > 20 * refined
 
 
 def test_refined_modes_stay_mass_orthonormal_ascending_eigenpairs():
