@@ -135,7 +135,7 @@ def test_the_modes_static_response_is_the_stiffness_inverse_to_its_own_accuracy(
     assert np.abs(modal - inverse).max() < 3e-11 * scale
     raw_omega, raw_modes = eigen.dense_modes(K, model.M)
     raw = (raw_modes / raw_omega**2) @ raw_modes.T
-    assert np.abs(raw - inverse).max() > 5 * np.abs(modal - inverse).max()   # what the refinement is for (measured: 60–380x)
+    assert np.abs(raw - inverse).max() > 5 * np.abs(modal - inverse).max()   # what the refinement is for (measured: 60–430x)
 
 
 def test_the_refinement_helps_most_where_lapack_is_worst():
