@@ -16,7 +16,6 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
-from numba import njit
 
 from . import kernel
 from .coupling import VehicleTables, vehicle_tables
@@ -251,20 +250,17 @@ def march(c: Crossing, reducer, contact: str = "bilateral", entry: np.ndarray | 
     return out.unsettled.copy()
 
 
-@njit(cache=True, _nrt=False)
 def _start(t, deck, axles, path, heights, slopes, state, g):
     """Shapes under the axles (into ``g.psi``; ``g.element``/``g.shape`` as scratch) and road forces (into
-    ``state.q``) at the starting step ``t``."""
+    ``state.q``) at the starting step ``t``. Once per march, so in numpy rather than one more compiled function to
+    build after installing (about 1 s); the numbers of the compiled loop it replaced (no fused multiply-adds)."""
     kernel.shapes_under_axles(path.X[t], deck, g.element, g.shape, g.psi)
     if axles.dof.shape[0] == 0:
         return
-    for i in range(state.q.shape[0]):
-        j = path.road_index[t, i]
-        wgt = path.road_weight[t, i]
-        for p in range(state.q.shape[1]):
-            r = heights[j, p] + (heights[j + 1, p] - heights[j, p]) * wgt
-            s = slopes[j, p] + (slopes[j + 1, p] - slopes[j, p]) * wgt
-            state.q[i, p] = axles.kt[i] * r + axles.ct[i] * (path.velocities[t, i] * s)
+    j, wgt = path.road_index[t], path.road_weight[t][:, None]
+    r = heights[j] + (heights[j + 1] - heights[j]) * wgt
+    slope = slopes[j] + (slopes[j + 1] - slopes[j]) * wgt
+    state.q[:] = axles.kt[:, None] * r + axles.ct[:, None] * (path.velocities[t][:, None] * slope)
 
 
 def start_forces(c: Crossing, state) -> np.ndarray:
