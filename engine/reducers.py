@@ -16,8 +16,8 @@ import numpy as np
 from numba import njit, uint64
 
 from . import kernel
-from .minmax import maximum, minimum
 from .march import Crossing, padded_columns, start_forces
+from .minmax import max_of_finite, maximum, min_of_finite, minimum
 
 FAST_MATH = kernel.FAST_MATH
 
@@ -231,7 +231,10 @@ class MomentEnvelope:
     ``deflection_min`` (n_p, n_nodes) and ``contact_min`` (n_p, n_axles).
 
     The total at a node and step — kept modes plus residual — is formed step by step (two BLAS
-    products and one compiled pass, :func:`_envelope_block`), compared and never stored.
+    products and one compiled pass, :func:`_envelope_block`), compared and never stored. The comparisons
+    assume finite totals (:func:`engine.minmax.max_of_finite`, which may drop a NaN): a NaN or inf that
+    arises in a step stays in the march's states to its end, so checking the extremes together with the
+    last step's totals, :attr:`last_totals`, finds every non-finite value.
 
     ``scales`` (n_scaled, n_ref), optional, adds roads that are the first ``n_ref`` profiles scaled:
     bilateral contact makes the response affine in the road, so the total moment of road
@@ -307,6 +310,12 @@ class MomentEnvelope:
     @property
     def moment_max(self) -> np.ndarray:
         return self._high.T
+
+    @property
+    def last_totals(self) -> list[np.ndarray]:
+        """The totals of the march's last step, one (n_nodes, n_c) array per quantity kept (moments and shears,
+        deflections): finite exactly when no step of the crossing had a NaN or inf (see the class docstring)."""
+        return [quantity[-1].modal for quantity in self._quantities]
 
     @property
     def moment_min(self) -> np.ndarray:
@@ -420,8 +429,8 @@ def _envelope_block(eta, k, n, modes, has_residual, elements, shapes, table, ste
                     u_[p] = u1
                     value = total[p] + u1
                     total[p] = value
-                    hi[p] = maximum(hi[p], value)
-                    lo[p] = minimum(lo[p], value)
+                    hi[p] = max_of_finite(hi[p], value)
+                    lo[p] = min_of_finite(lo[p], value)
                 _scaled_extremes(total, n_p, scales, scaled_high, scaled_low, node)   # while the node's row is in cache
             for i in range(n_axles):
                 for node in range(n_nodes):
@@ -430,8 +439,8 @@ def _envelope_block(eta, k, n, modes, has_residual, elements, shapes, table, ste
             for node in range(n_nodes):
                 total, hi, lo = modal[node], high[node], low[node]
                 for p in range(n_p):
-                    hi[p] = maximum(hi[p], total[p])
-                    lo[p] = minimum(lo[p], total[p])
+                    hi[p] = max_of_finite(hi[p], total[p])
+                    lo[p] = min_of_finite(lo[p], total[p])
                 _scaled_extremes(total, n_p, scales, scaled_high, scaled_low, node)
 
 
@@ -464,5 +473,5 @@ def _scaled_extremes(total, n_p, scales, scaled_high, scaled_low, node):
         s, h, lo = scales[c], scaled_high[c, node], scaled_low[c, node]
         for p in range(n_ref):
             value = m0 + s[p] * (total[p] - m0)
-            h[p] = maximum(h[p], value)
-            lo[p] = minimum(lo[p], value)
+            h[p] = max_of_finite(h[p], value)
+            lo[p] = min_of_finite(lo[p], value)

@@ -286,7 +286,7 @@ def simulate_envelope(model: BridgeModel, vehicle: Vehicle, speed: float, road: 
                         reducer.contact_min.copy(), reducer.shear_max.copy() if shears else None,
                         reducer.shear_min.copy() if shears else None)
     check_finite_result("run", envelope.moment_max, envelope.moment_min, envelope.deflection_min,
-                        envelope.contact_min, reducer.shear_max, reducer.shear_min)
+                        envelope.contact_min, reducer.shear_max, reducer.shear_min, *reducer.last_totals)
     return envelope
 
 
@@ -311,7 +311,8 @@ def moment_envelope(model: BridgeModel, vehicle: Vehicle, speed: float, road: Ro
     reducer = MomentEnvelope(scales=scales, shear_nodes=shear_nodes)
     march(c, reducer, "bilateral", entry=entry, heights=heights)
     check_finite_result("run", reducer.moment_max, reducer.moment_min, reducer.scaled_max, reducer.scaled_min,
-                        reducer.shear_max, reducer.shear_min, reducer.scaled_shear_max, reducer.scaled_shear_min)
+                        reducer.shear_max, reducer.shear_min, reducer.scaled_shear_max, reducer.scaled_shear_min,
+                        *reducer.last_totals)
     return reducer
 
 
