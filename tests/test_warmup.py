@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 from numba.core.errors import TypingError
 
@@ -112,6 +114,62 @@ def test_the_run_scope_of_warm_up_leaves_nothing_to_compile_for_a_run(contact):
     marches = {"engine.kernel.advance", "engine.kernel.advance_one"} & set(result["after_warm_up"])
     assert marches == ({"engine.kernel.advance_one"} if contact == "bilateral" else {"engine.kernel.advance"})
     assert "engine.reducers._envelope_block" not in result["after_warm_up"]     # the sweeps' pass: not loaded
+
+
+COLD_WARM_UP = """
+import json, sys
+import numpy as np
+from numba.core.event import install_recorder
+from engine.presets import load_bridge, load_vehicle
+from engine.scenario import KMH, RoadSpec, Scenario, run_scenario
+from engine.warmup import warm_up
+
+with install_recorder("numba:compile") as recorder:
+    warm_up(sys.argv[1])
+compiled = sorted({e.data["dispatcher"].py_func.__qualname__ for _, e in recorder.buffer if e.is_start})
+run = run_scenario(Scenario(bridge=load_bridge("continuous-2x15"), vehicle=load_vehicle("5-axle"), speed=80 * KMH,
+                            road=RoadSpec(roughness="B", seed=2), approach=10.0), n_profiles=1).result
+np.save(sys.argv[2], run.moments)
+print(json.dumps(compiled))
+"""
+
+
+@pytest.mark.parametrize("scope", ["run", "all"])
+def test_a_cold_warm_up_shares_the_compile_with_helper_processes(scope, tmp_path):
+    """With nothing cached (a fresh numba cache folder) and two cores, helper processes compile the step and
+    everything but the marches (then, for ``"all"``, the two marches): this process compiles only the march of
+    ``"run"`` — or nothing — and loads the rest from their cache; a later process compiles nothing; and a crossing
+    is the same, bit for bit, as this process's, compiled however it was."""
+    if len(os.sched_getaffinity(0)) < 2:
+        pytest.skip("one core: warm_up compiles in its own process")
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    compiled = []
+    for name in ("first", "later"):
+        process = subprocess.run([sys.executable, "-c", COLD_WARM_UP, scope, str(tmp_path / name)],
+                                 capture_output=True, text=True, cwd=ROOT, env=env, check=True)
+        compiled.append(json.loads(process.stdout.strip().splitlines()[-1]))
+    assert compiled == [["advance_one"] if scope == "run" else [], []]
+    from engine.presets import load_bridge, load_vehicle
+    from engine.scenario import KMH, RoadSpec, Scenario, run_scenario
+
+    here = run_scenario(Scenario(bridge=load_bridge("continuous-2x15"), vehicle=load_vehicle("5-axle"),
+                                 speed=80 * KMH, road=RoadSpec(roughness="B", seed=2), approach=10.0),
+                        n_profiles=1).result.moments
+    for name in ("first", "later"):
+        np.testing.assert_array_equal(np.load(tmp_path / f"{name}.npy"), here)
+
+
+def test_a_warm_cache_starts_no_helper(monkeypatch):
+    import engine.warmup
+
+    engine.warmup.warm_up("run")                                   # compiles or loads: the cache is then warm
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("a helper process was started with the kernel cached")
+
+    monkeypatch.setattr(engine.warmup.subprocess, "Popen", refuse)
+    engine.warmup.warm_up("run")
+    assert not engine.warmup._parallel_compile_helps("run", "bilateral")
 
 
 def test_warm_up_refuses_an_unknown_scope():
