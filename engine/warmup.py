@@ -23,9 +23,12 @@ did not.
 from __future__ import annotations
 
 import os
+import signal
 import subprocess
 import sys
+import threading
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 
@@ -127,13 +130,35 @@ def _compile_in_helpers(scope: str, contact: str) -> None:
     package_root = str(Path(__file__).resolve().parent.parent)
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, [package_root, os.environ.get("PYTHONPATH")])))
     for parts in HELPER_PHASES[scope]:
-        helpers = [subprocess.Popen([sys.executable, "-c", f"from engine.warmup import compile_part; "
-                                     f"compile_part({part!r}, {scope!r}, {contact!r})"],
-                                    env=env, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                                    stderr=subprocess.DEVNULL)
-                   for part in parts]
-        for helper in helpers:
-            helper.wait()
+        helpers = []
+        try:
+            with _interrupts_held():            # a Ctrl-C between a helper's fork and its Popen would lose it
+                for part in parts:
+                    helpers.append(subprocess.Popen([sys.executable, "-c", f"from engine.warmup import compile_part; "
+                                                     f"compile_part({part!r}, {scope!r}, {contact!r})"],
+                                                    env=env, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                                                    stderr=subprocess.DEVNULL))
+            for helper in helpers:
+                helper.wait()
+        finally:                                # interrupted (Ctrl-C): no helper outlives the compile
+            for helper in helpers:
+                if helper.poll() is None:
+                    helper.kill()
+                    helper.wait()
+
+
+@contextmanager
+def _interrupts_held():
+    """Hold SIGINT (Ctrl-C) back while the block runs — in the main thread, where Python handles it — and deliver it
+    after. The helpers inherit the held signal; :func:`compile_part` lets it through again."""
+    hold = threading.current_thread() is threading.main_thread() and hasattr(signal, "pthread_sigmask")
+    if hold:
+        signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        if hold:
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
 
 
 class _StepCompiled(Exception):
@@ -148,6 +173,8 @@ def compile_part(part: str, scope: str, contact: str) -> None:
     reducers and the static passes then read; ``"one-profile march"``/``"batch march"``: that march, the
     other one only forms the geometry. For helper processes only: it replaces marches in :mod:`engine.kernel`
     for the rest of the process."""
+    if hasattr(signal, "pthread_sigmask"):       # held back while this helper was started
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
     import numpy as np
 
     from . import kernel

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -157,6 +158,27 @@ def test_a_cold_warm_up_shares_the_compile_with_helper_processes(scope, tmp_path
                         n_profiles=1).result.moments
     for name in ("first", "later"):
         np.testing.assert_array_equal(np.load(tmp_path / f"{name}.npy"), here)
+
+
+def _children(pid: int) -> list[int]:
+    path = Path(f"/proc/{pid}/task/{pid}/children")
+    return [int(child) for child in path.read_text().split()] if path.exists() else []
+
+
+def test_an_interrupted_cold_warm_up_leaves_no_helper_running(tmp_path):
+    """Ctrl-C while the helpers compile: the command ends, and so do its helpers."""
+    if len(os.sched_getaffinity(0)) < 2 or not Path(f"/proc/{os.getpid()}/task/{os.getpid()}/children").exists():
+        pytest.skip("needs two cores and Linux's /proc children lists")
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    process = subprocess.Popen([sys.executable, "-c", "from engine.warmup import warm_up; warm_up('run')"],
+                               cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    helpers = []
+    while len(helpers) < 2 and process.poll() is None:       # until both helpers of the first phase run
+        helpers = _children(process.pid)
+    assert len(helpers) == 2, "the cold warm-up started no helpers"
+    process.send_signal(signal.SIGINT)
+    assert process.wait() != 0
+    assert [pid for pid in helpers if Path(f"/proc/{pid}").exists()] == []
 
 
 def test_a_warm_cache_starts_no_helper(monkeypatch):
