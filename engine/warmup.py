@@ -127,17 +127,18 @@ def _parallel_compile_helps(scope: str, contact: str) -> bool:
 
 def _compile_in_helpers(scope: str, contact: str) -> None:
     """Compile the kernel into numba's cache in helper processes, two at a time (:data:`HELPER_PHASES`)."""
+    # the helpers import this very engine package, wherever it was found (an installed copy, a checkout, or an
+    # unrelated "engine" folder in the working directory, which python -c would otherwise find first)
     package_root = str(Path(__file__).resolve().parent.parent)
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, [package_root, os.environ.get("PYTHONPATH")])))
     for parts in HELPER_PHASES[scope]:
         helpers = []
         try:
             with _interrupts_held():            # a Ctrl-C between a helper's fork and its Popen would lose it
                 for part in parts:
-                    helpers.append(subprocess.Popen([sys.executable, "-c", f"from engine.warmup import compile_part; "
-                                                     f"compile_part({part!r}, {scope!r}, {contact!r})"],
-                                                    env=env, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                                                    stderr=subprocess.DEVNULL))
+                    code = (f"import sys; sys.path.insert(0, {package_root!r}); from engine.warmup import compile_part; "
+                            f"compile_part({part!r}, {scope!r}, {contact!r})")
+                    helpers.append(subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.DEVNULL,
+                                                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
             for helper in helpers:
                 helper.wait()
         finally:                                # interrupted (Ctrl-C): no helper outlives the compile
