@@ -12,8 +12,8 @@ a NaN propagates into the extremes, where the finite-result checks find it.
 Without AVX-512 each is five vector operations (the compare, NaN and signed-zero fix-ups), which made
 them a third of the study's envelope pass. ``max_of_finite``/``min_of_finite`` are LLVM's ``maxnum``/
 ``minnum`` with the flags that say there are no NaNs and the sign of zero does not matter (``nnan nsz``):
-one ``vmaxpd``/``vminpd`` (measured: the envelope pass 1.4× faster, the extremes bit-identical for
-finite values). Given a NaN they return one of their two arguments, which one is not defined: a loop
+one ``vmaxpd``/``vminpd`` (measured: 1.4× on captured calls of the study's envelope pass, 1.14× within
+the study's work units; the extremes bit-identical for finite values). Given a NaN they return one of their two arguments, which one is not defined: a loop
 may use them only if a NaN that reaches it is also found elsewhere — the envelope checks its last
 step's totals, in which a NaN of any earlier step persists (:class:`engine.reducers.MomentEnvelope`).
 """

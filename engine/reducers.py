@@ -314,7 +314,8 @@ class MomentEnvelope:
     @property
     def last_totals(self) -> list[np.ndarray]:
         """The totals of the march's last step, one (n_nodes, n_c) array per quantity kept (moments and shears,
-        deflections): finite exactly when no step of the crossing had a NaN or inf (see the class docstring)."""
+        deflections): not finite if any step of the crossing had a NaN or inf in the bridge's response, which stays in
+        the march's states (see the class docstring)."""
         return [quantity[-1].modal for quantity in self._quantities]
 
     @property
