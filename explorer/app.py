@@ -67,7 +67,7 @@ def serve(host: str = "127.0.0.1", port: int = 8080, output_dir: Path | None = N
 
     from engine.warmup import warm_up
 
-    print("vbi explore: loading the compiled kernel (the first time after installing it is compiled: about a minute)...",
+    print("vbi explore: loading the compiled kernel (the first time after installing it is compiled: half a minute to a minute)...",
           file=sys.stderr, flush=True)
     warm_up()
     event_run = None
