@@ -22,6 +22,7 @@ import io
 import os
 import shutil
 import socket
+import threading
 
 import numpy as np
 import pytest
@@ -68,6 +69,17 @@ def _free_port() -> int:
 
 def wait_for(condition, timeout: float = TIMEOUT, what: str = "condition"):
     return wait_until(condition, timeout=timeout, what=what)
+
+
+def look_away(camera, position, look_at) -> None:
+    """Move a client's ``camera`` from the server, as if the user had looked elsewhere, and wait until the browser
+    reports it moved: a camera message it sent before applying the move would put the server's copy back where it
+    was, and a Home view clicked then would find nothing to change and send nothing (viser sends a camera
+    position only when it differs from the server's copy)."""
+    shown = threading.Event()
+    camera.on_update(lambda reported: np.allclose(reported.position, position, atol=1e-3) and shown.set())
+    camera.position, camera.look_at = position, look_at
+    wait_for(shown.is_set, what="the browser showing the camera moved away")
 
 
 def scroll_into_view(locator, what: str) -> None:
@@ -605,8 +617,7 @@ def test_every_layout_is_framed_whole_and_home_view_brings_it_back(tab):
     session.request(spans=(60.0, 60.0, 60.0))        # a long custom layout (as typed in Custom spans)
     run = wait_run(session, lambda s: s.spans == (60.0, 60.0, 60.0), "the 3x60 m run")
     wait_for(lambda: framed(run), what="the 180 m bridge framed whole")
-    camera.position = (200.0, 300.0, 50.0)          # the user has looked elsewhere
-    camera.look_at = (200.0, 400.0, 0.0)
+    look_away(camera, (200.0, 300.0, 50.0), (200.0, 400.0, 0.0))          # the user has looked elsewhere
     assert not framed(run)
     page.get_by_role("button", name="Home view").click()
     wait_for(lambda: framed(run), what="the home view to frame the bridge")

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 import test_explorer_browser as shared
-from test_explorer_browser import choose, open_tab, project, wait_for, wait_run
+from test_explorer_browser import choose, look_away, open_tab, project, wait_for, wait_run
 
 browser, app = shared.browser, shared.app      # the module-scoped fixtures, one set for this module
 
@@ -216,8 +216,7 @@ def test_in_projector_mode_home_view_frames_the_bridge_in_the_narrower_scene(lec
         # the server has the narrower canvas and has framed it (the home view refitted): a camera message of
         # the resize still in flight would otherwise carry the old home position back over the move below
         assert_framed_between_the_panels(page, session, session.run)
-        camera = session.client.camera
-        camera.position, camera.look_at = (200.0, 300.0, 50.0), (200.0, 400.0, 0.0)   # looked elsewhere
+        look_away(session.client.camera, (200.0, 300.0, 50.0), (200.0, 400.0, 0.0))   # looked elsewhere
         wait_for(lambda: not framed_between_the_panels(page, session, session.run)[0], what="the bridge out of view")
         page.get_by_role("button", name="Home view").click()
         assert_framed_between_the_panels(page, session, session.run)
