@@ -149,13 +149,15 @@ class ModalBasis:
     @cached_property
     def residual_flexibility(self) -> np.ndarray:
         out = np.zeros((2 * self.model.n_nodes, 2 * self.model.n_nodes))
-        out[np.ix_(self._free_to_dof, self._free_to_dof)] = self._residual_free
+        if not self.complete:                      # all modes kept: no residual, the zeros as they are
+            out[np.ix_(self._free_to_dof, self._free_to_dof)] = self._residual_free
         return out
 
     @cached_property
     def residual_moments(self) -> np.ndarray:
         out = np.zeros((2 * self.model.n_nodes, self.model.n_nodes))
-        out[self._free_to_dof] = (self.model.moment_matrix @ self._residual_free).T
+        if not self.complete:
+            out[self._free_to_dof] = (self.model.moment_matrix @ self._residual_free).T
         return out
 
     @cached_property
@@ -163,13 +165,15 @@ class ModalBasis:
         """(2·n_nodes, n_nodes) row d: nodal shear forces (N) of a unit upward nodal force on DOF d through the
         residual modes."""
         out = np.zeros((2 * self.model.n_nodes, self.model.n_nodes))
-        out[self._free_to_dof] = (self.model.shear_matrix @ self._residual_free).T
+        if not self.complete:
+            out[self._free_to_dof] = (self.model.shear_matrix @ self._residual_free).T
         return out
 
     @cached_property
     def residual_deflections(self) -> np.ndarray:
         out = np.zeros((2 * self.model.n_nodes, self.model.n_nodes))
-        out[self._free_to_dof] = (self.model.deflection_matrix @ self._residual_free).T
+        if not self.complete:
+            out[self._free_to_dof] = (self.model.deflection_matrix @ self._residual_free).T
         return out
 
 
