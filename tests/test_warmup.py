@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from numba.core.errors import TypingError
+from waiting import wait_until
 
 from explorer.cli import main
 
@@ -172,10 +173,16 @@ def test_an_interrupted_cold_warm_up_leaves_no_helper_running(tmp_path):
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
     process = subprocess.Popen([sys.executable, "-c", "from engine.warmup import warm_up; warm_up('run')"],
                                cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    helpers = []
-    while len(helpers) < 2 and process.poll() is None:       # until both helpers of the first phase run
-        helpers = _children(process.pid)
-    assert len(helpers) == 2, "the cold warm-up started no helpers"
+    def both_helpers():                                      # the first phase's two helpers running
+        assert process.poll() is None, "the cold warm-up ended without starting helpers"
+        children = _children(process.pid)
+        return children if len(children) == 2 else None
+
+    try:
+        helpers = wait_until(both_helpers, what="the cold warm-up's two helpers")
+    except AssertionError:
+        process.kill()
+        raise
     process.send_signal(signal.SIGINT)
     assert process.wait() != 0
     assert [pid for pid in helpers if Path(f"/proc/{pid}").exists()] == []
