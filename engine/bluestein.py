@@ -17,6 +17,7 @@ import math
 import numpy as np
 
 THREADED_BATCH = 8   # profiles from which a batch's transforms run on every core (scipy.fft's workers)
+SINGLE_TRANSFORM = 32768   # a grid whose whole convolution fits in this length is one block (see _Bluestein)
 
 
 def next_fast_len(n: int) -> int:
@@ -71,15 +72,20 @@ class _Bluestein:
     Bluestein: ``i·j = (i² + j² - (j-i)²)/2`` turns ``Σ_i c_i W^{ij}`` into a
     convolution with the chirp ``W^{-k²/2}``, evaluated by FFT in blocks of
     ``M = L - N + 1`` output samples. The block layout depends only on the
-    grid and on ``N``, never on the number of profiles.
+    grid and on ``N``, never on the number of profiles: a grid whose whole
+    convolution fits in :data:`SINGLE_TRANSFORM` points is one block (a single
+    crossing's road, about 16,000 samples: 0.68× the time of three blocks of
+    8192, measured in turn), a longer one blocks of ``max(8192, 4N)`` rounded
+    up to a power of two (a hundred profiles of a long road then still make
+    batches that run on every core, :data:`THREADED_BATCH`).
     """
 
     def __init__(self, freqs: np.ndarray, dx: float, n_samples: int) -> None:
         n_waves = freqs.size
         self.freqs = freqs
         self.dx = dx
-        base = max(8192, 1 << (4 * n_waves - 1).bit_length())
-        length = min(base, next_fast_len(n_samples + n_waves - 1))
+        whole = next_fast_len(n_samples + n_waves - 1)
+        length = whole if whole <= SINGLE_TRANSFORM else min(max(8192, 1 << (4 * n_waves - 1).bit_length()), whole)
         self.L = length
         self.M = length - n_waves + 1
         dn = (freqs[-1] - freqs[0]) / (n_waves - 1)

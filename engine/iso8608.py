@@ -28,7 +28,8 @@ On the uniform grid ``x_j = x0 + j·dx`` and the uniform frequency grid
 with ``c_i = A_i e^{iφ_i} e^{2πi n_i x0}`` and ``W = e^{2πi dx Δn}``: a chirp
 z-transform, computed exactly (no approximation, only rounding) with
 Bluestein's algorithm (FFT convolutions of length ``L``, blocks of
-``L - n_waves + 1`` samples, vectorised over profiles). The chirp phases
+``L - n_waves + 1`` samples, vectorised over profiles; one block for a grid of
+up to about 31,000 samples, :data:`engine.bluestein.SINGLE_TRANSFORM`). The chirp phases
 ``dx·Δn·k²/2`` are reduced modulo one cycle exactly, so the result agrees with
 a direct sum of cosines to ~1e-13 relative for ``|x|`` up to a few hundred
 metres (the direct sum's own rounding of ``2π·n·x`` is of that order).

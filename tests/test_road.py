@@ -62,6 +62,26 @@ def test_fast_evaluation_equals_direct_cosine_sum(x_start, x_end):
         assert _rel_err(prof.heights[k], ref) < 1e-10
 
 
+def test_block_layout_one_transform_for_a_crossing_blocks_for_a_long_road():
+    """A single crossing's road (about 16,000 samples) is one transform; a road whose convolution does not fit
+    in SINGLE_TRANSFORM points is evaluated in blocks, and equals the direct sum across their boundaries."""
+    from engine.bluestein import SINGLE_TRANSFORM, _bluestein, next_fast_len
+
+    crossing = iso8608_profiles("B", -114.1, 45.1, seed=3)        # the default crossing's path, 0.24 m average
+    n_ext = crossing.x.size + 24                                   # the moving average's 12 extra samples each side
+    plan = _bluestein(0.01, 4.0, 1000, crossing.x[1] - crossing.x[0], n_ext)
+    assert plan.L == next_fast_len(n_ext + 999) <= SINGLE_TRANSFORM and plan.M >= n_ext
+
+    long_road = iso8608_profiles("B", 0.0, 400.0, seed=3, average_length=0.0)
+    plan = _bluestein(0.01, 4.0, 1000, long_road.x[1] - long_road.x[0], long_road.x.size)
+    assert plan.L == 8192 and plan.M == 8192 - 999
+    boundaries = np.arange(plan.M, long_road.x.size, plan.M)
+    assert len(boundaries) >= 4
+    rows = np.unique(np.clip((boundaries[:, None] + np.arange(-3, 3)[None, :]).ravel(), 0, long_road.x.size - 1))
+    ref, _ = _direct_profile("B", 3, 0, long_road.x[rows])
+    assert _rel_err(long_road.heights[0, rows], ref) < 1e-10
+
+
 def test_fast_evaluation_with_other_wave_grid():
     prof = iso8608_profiles(
         "A", 10.0, 13.0, n_profiles=2, seed=9, first_index=4, average_length=0.0,
