@@ -63,9 +63,10 @@ def home_camera(camera, run: ScenarioRun) -> None:
         position, look_at = event_view.home_view(run, **frame)
     else:
         position, look_at = geo.home_view(run.model.length, **frame)
-    camera.up_direction = (0.0, 0.0, 1.0)
-    camera.position = position
-    camera.look_at = look_at
+    with departed_writes_allowed(camera.client):   # also from the camera's and the Home button's callbacks,
+        camera.up_direction = (0.0, 0.0, 1.0)      # which may run as the tab closes
+        camera.position = position
+        camera.look_at = look_at
     if getattr(camera, "_vbi_home", None) is None:
         camera.on_update(_refit_home)
     camera._vbi_home = {"run": run, "frame": frame, "position": position, "look_at": look_at}

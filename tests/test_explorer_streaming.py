@@ -134,3 +134,27 @@ def test_a_pass_racing_a_closing_tab_warns_nothing_and_other_writes_still_would(
             outside = caught[len(drawn):]
         assert not [w for w in drawn if "closed connection" in str(w.message)], [str(w.message) for w in drawn]
         assert any("closed connection" in str(w.message) for w in outside)
+
+
+def test_the_home_view_set_as_a_tab_closes_warns_nothing_and_other_writes_still_would():
+    """The home view is also set from the camera's update callback (a canvas of another shape) and the Home
+    button's, which viser may run just after the tab has closed: those writes warn nothing in the server's
+    terminal either — a plain write to the same closed connection still gets viser's warning."""
+    import warnings
+
+    with one_client() as (app, session, stop, client):
+        wait_until(session.settled, what="the session settled")
+        camera = session.client.camera
+        camera.position = (1.0, 2.0, 3.0)                    # away from the home view, so that it is written anew
+        buffer = session.client._websock_connection.get_message_buffer()
+        stop.set()
+        client.join(timeout=10)
+        wait_until(lambda: buffer.done and session._closed, what="the tab's connection closed")
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            streaming.home_camera(camera, session.run)
+            homed = list(caught)
+            camera.position = (4.0, 5.0, 6.0)                # a write outside the home view's scope
+            outside = caught[len(homed):]
+        assert not [w for w in homed if "closed connection" in str(w.message)], [str(w.message) for w in homed]
+        assert any("closed connection" in str(w.message) for w in outside)
