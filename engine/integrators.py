@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import InputError
-from .validation import positive
+from .validation import positive, shown
 
 WILSON_THETA = 1.420815
 MIN_STABLE_THETA = 1.37
@@ -66,7 +66,12 @@ class Integrator:
 
 
 def wilson(dt: float = 0.002, theta: float = WILSON_THETA) -> Integrator:
-    """Wilson-θ method (Bathe's formulation); unconditionally stable for θ ≥ 1.37; θ ≤ 2 is required."""
+    """Wilson-θ method (Bathe's formulation); unconditionally stable for θ ≥ 1.37; θ ≤ 2 is required.
+    ``dt`` in s."""
+    return _representable(dt, lambda: _wilson(dt, theta))
+
+
+def _wilson(dt: float, theta: float) -> Integrator:
     positive("dt", dt)
     positive("theta", theta)
     if theta < MIN_STABLE_THETA:
@@ -91,7 +96,11 @@ def wilson(dt: float = 0.002, theta: float = WILSON_THETA) -> Integrator:
 
 
 def newmark(dt: float = 0.002, gamma: float = 0.5, beta: float = 0.25) -> Integrator:
-    """Newmark-β method; the default (γ = 1/2, β = 1/4) is the average acceleration rule."""
+    """Newmark-β method; the default (γ = 1/2, β = 1/4) is the average acceleration rule. ``dt`` in s."""
+    return _representable(dt, lambda: _newmark(dt, gamma, beta))
+
+
+def _newmark(dt: float, gamma: float, beta: float) -> Integrator:
     positive("dt", dt)
     b0, b1, b2 = 1 / (beta * dt * dt), 1 / (beta * dt), 1 / (2 * beta) - 1
     c0, c1, c2 = gamma / (beta * dt), gamma / beta - 1, dt * (gamma / (2 * beta) - 1)
@@ -105,6 +114,20 @@ def newmark(dt: float = 0.002, gamma: float = 0.5, beta: float = 0.25) -> Integr
     ])
     return Integrator("newmark", float(dt), 0.0, (0.0, 1.0), b0, c0,
                       np.array([b0, b1, b2]), np.array([c0, c1, c2]), L0, L1)
+
+
+def _representable(dt: float, build) -> Integrator:
+    """``build()``, or :class:`InputError` naming ``dt`` when the scheme's coefficients (powers of 1/Δt up to
+    the second and of Δt) overflow or vanish in double precision."""
+    try:
+        scheme = build()
+    except (ZeroDivisionError, OverflowError):
+        scheme = None
+    if scheme is None or not all(np.all(np.isfinite(np.asarray(value, dtype=float))) for value in (
+            scheme.load_weights, scheme.A_M, scheme.A_C, scheme.m_coef, scheme.c_coef, scheme.L0, scheme.L1)):
+        raise InputError(f"dt: {shown(dt)} s is out of the range whose scheme coefficients (1/Δt², Δt², …) double "
+                         f"precision can hold")
+    return scheme
 
 
 def make_integrator(method: str = "wilson", dt: float = 0.002, theta: float = WILSON_THETA) -> Integrator:
