@@ -389,11 +389,7 @@ class BridgeModel:
     @cached_property
     def _banded_factor(self) -> np.ndarray:
         """Banded Cholesky factor of a sparse model's ``K`` (its free DOFs couple at most 3 apart)."""
-        K = self.K.todia()
-        band = np.zeros((4, self.n_free))
-        for offset in range(4):                             # upper form: row 3 - offset holds diagonal +offset
-            band[3 - offset, offset:] = K.diagonal(offset)
-        return scipy.linalg.cholesky_banded(band)
+        return _cholesky(self.K, True, self.bridge)
 
     def static_solve(self, loads: np.ndarray, overwrite: bool = False) -> np.ndarray:
         """``K⁻¹ loads`` (m, rad per N, N·m): static displacements of the free DOFs under ``loads`` (n_free, ...);
@@ -407,7 +403,7 @@ class BridgeModel:
         """``K⁻¹`` (m/N) on the free DOFs (Cholesky-based; a banded Cholesky factor for a sparse model)."""
         if self.sparse:
             return self.static_solve(np.eye(self.n_free), overwrite=True)
-        return _dense_flexibility(self.K)
+        return _dense_flexibility(_cholesky(self.K, False, self.bridge))
 
     @cached_property
     def moment_flexibility(self) -> np.ndarray:
@@ -507,6 +503,7 @@ def build_bridge_model(bridge: Bridge, eigen_solver: str = "auto") -> BridgeMode
     :data:`engine.eigen.DENSE_DOF_LIMIT` free DOFs, sparse beyond (:mod:`engine.eigen`).
     """
     assembly = _Assembly(bridge, eigen_solver)
+    assembly.stiffness_factor()                                    # a singular K is an input error, here
     return assembly.finish(*assembly.solve())
 
 
@@ -524,13 +521,14 @@ class PendingModel:
     def __init__(self, assembly: "_Assembly") -> None:
         self._assembly = assembly
         self._modes = None if assembly.sparse else _solver_thread().submit(assembly.solve)
+        assembly.stiffness_factor()                                  # beside the solve; a singular K is an input error
 
     def result(self) -> BridgeModel:
         """The :class:`BridgeModel`, once its eigenproblem is solved (its errors are raised here); a dense
         model's ``K⁻¹`` (:attr:`BridgeModel.static_flexibility`) is formed here meanwhile."""
         if self._modes is None:
             return self._assembly.finish(*self._assembly.solve())
-        flexibility = _dense_flexibility(self._assembly.K)          # beside the solve: every crossing needs it
+        flexibility = _dense_flexibility(self._assembly.stiffness_factor())   # beside the solve: every crossing needs it
         model = self._assembly.finish(*self._modes.result())
         model.__dict__["static_flexibility"] = flexibility           # the cached property's value, as it forms it
         return model
@@ -563,15 +561,50 @@ def stop_solver_thread() -> None:
         executor.shutdown(wait=True)
 
 
-def _dense_flexibility(K: np.ndarray) -> np.ndarray:
-    """``K⁻¹`` (m/N) of a dense positive definite ``K`` (N/m): Cholesky factor and solve by LAPACK's
-    dpotrf/dpotrs as scipy.linalg.cho_factor/cho_solve call them (the same numbers), without their checks."""
-    factor, info = scipy.linalg.lapack.dpotrf(K, lower=False, clean=False)
-    if info == 0:
-        inverse, info = scipy.linalg.lapack.dpotrs(factor, np.eye(K.shape[0]), lower=False)
-    if info != 0:
-        raise np.linalg.LinAlgError(f"static flexibility: K is not positive definite (LAPACK info {info})")
+def _dense_flexibility(factor: np.ndarray) -> np.ndarray:
+    """``K⁻¹`` (m/N) from a dense ``K``'s upper Cholesky factor (:func:`_cholesky`): LAPACK's dpotrs as
+    scipy.linalg.cho_solve calls it (the same numbers), without its checks."""
+    inverse, info = scipy.linalg.lapack.dpotrs(factor, np.eye(factor.shape[0]), lower=False)
+    if info != 0:   # pragma: no cover - dpotrs fails only on an argument error
+        raise np.linalg.LinAlgError(f"static flexibility: LAPACK dpotrs failed (info {info})")
     return inverse
+
+
+def _cholesky(K, sparse: bool, bridge: Bridge) -> np.ndarray:
+    """``K``'s upper Cholesky factor — dense (LAPACK's dpotrf as scipy.linalg.cho_factor calls it), or in
+    upper banded form for a sparse ``K`` (its free DOFs couple at most 3 apart) — or :class:`InputError` when
+    ``K`` is not positive definite to working precision: the beam then floats on supports too soft for it, or a
+    damaged range is so weak that the beam is a mechanism (:func:`_singular_stiffness`)."""
+    if sparse:
+        dia = K.todia()
+        band = np.zeros((4, K.shape[0]))
+        for offset in range(4):                             # upper form: row 3 - offset holds diagonal +offset
+            band[3 - offset, offset:] = dia.diagonal(offset)
+        try:
+            return scipy.linalg.cholesky_banded(band)
+        except np.linalg.LinAlgError:
+            raise _singular_stiffness(bridge) from None
+    factor, info = scipy.linalg.lapack.dpotrf(K, lower=False, clean=False)
+    if info != 0:
+        raise _singular_stiffness(bridge)
+    return factor
+
+
+def _singular_stiffness(bridge: Bridge) -> InputError:
+    """The error of a bridge whose stiffness matrix is not positive definite, naming the settings that can
+    make it so: the softest support and the weakest damaged range."""
+    causes = []
+    if bridge.support_stiffness is not None:
+        i = int(np.argmin(bridge.support_stiffness))
+        causes.append(f"support_stiffness: {shown(bridge.support_stiffness[i])} N/m (support {i + 1})")
+    if bridge.damage:
+        i = min(range(len(bridge.damage)), key=lambda k: bridge.damage[k].factor)
+        causes.append(f"damage {i + 1}: factor {shown(bridge.damage[i].factor)}")
+    what = " with ".join(causes) if causes else "bridge"
+    remedy = " or ".join(r for r, cause in (("stiffer supports", bridge.support_stiffness is not None),
+                                             ("a milder damage", bool(bridge.damage))) if cause)
+    return InputError(f"{what}: the bridge's stiffness matrix is singular to working precision (not positive "
+                      f"definite){': give ' + remedy if remedy else ''}")
 
 
 class _Assembly:
@@ -618,6 +651,13 @@ class _Assembly:
             K[np.arange(n_dof), np.arange(n_dof)] += diagonal
             self.K = K[np.ix_(free, free)]
             self.M = M[np.ix_(free, free)]
+        self._factor = None
+
+    def stiffness_factor(self) -> np.ndarray:
+        """``K``'s Cholesky factor (:func:`_cholesky`; formed once), or :class:`InputError` when ``K`` is singular."""
+        if self._factor is None:
+            self._factor = _cholesky(self.K, self.sparse, self.bridge)
+        return self._factor
 
     def solve(self) -> tuple[np.ndarray, np.ndarray]:
         """The modes (:mod:`engine.eigen`): ``(omega, modes)``, a dense model's as LAPACK gives them (:meth:`finish`
@@ -649,6 +689,8 @@ class _Assembly:
             moment_matrix=moment_matrix,
         )
         model.sections = reference_sections(bridge, self.x_nodes, self.support_nodes)
+        if self.sparse and self._factor is not None:
+            model.__dict__["_banded_factor"] = self._factor          # the cached property's value, as it forms it
         return model
 
 

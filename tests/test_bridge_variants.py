@@ -137,3 +137,25 @@ def test_the_options_reach_the_run(capsys):
     assert data["bridge"]["damage"] == [{"x_start_m": 6.5, "x_end_m": 8.5, "factor": 0.7}]
     bridge = dataclasses.replace(load_bridge("continuous-2x15"), support_stiffness=2e9, damage=(Damage(6.5, 8.5, 0.7),))
     assert data["bridge"]["frequencies_hz"][0] == pytest.approx(build_bridge_model(bridge).frequencies_hz[0], rel=1e-12)
+
+
+@pytest.mark.parametrize("solver", ["dense", "sparse"])
+def test_a_stiffness_matrix_singular_to_working_precision_is_an_input_error_naming_its_cause(solver):
+    """Supports so soft (or a damaged range so weak) that the beam's stiffness matrix is not positive
+    definite in double precision: a clear error naming the setting, on both eigen-solver paths and from both
+    ways of building a model — not LAPACK's error from somewhere inside the first static solve."""
+    from engine.bridge import start_bridge_model
+
+    soft = Bridge(spans=(15.0, 15.0), support_stiffness=1e-4)
+    weak = Bridge(spans=(15.0, 15.0), damage=(Damage(6.0, 8.0, 0.5), Damage(10.0, 11.0, 1e-20)))
+    for bridge, message in ((soft, r"support_stiffness: 0.0001 N/m \(support 1\): the bridge's stiffness matrix is "
+                                   r"singular to working precision \(not positive definite\): give stiffer supports$"),
+                            (weak, r"damage 2: factor 1e-20: .* singular .*: give a milder damage$")):
+        with pytest.raises(InputError, match=message):
+            build_bridge_model(bridge, eigen_solver=solver)
+        with pytest.raises(InputError, match=message):
+            start_bridge_model(bridge, eigen_solver=solver).result()
+    # soft but real bearings (10 MN/m) are positive definite: the model builds and its K⁻¹ is K's inverse
+    model = build_bridge_model(dataclasses.replace(soft, support_stiffness=1e7), eigen_solver=solver)
+    K = model.K.toarray() if solver == "sparse" else model.K
+    assert np.abs(K @ model.static_flexibility - np.eye(model.n_free)).max() < 1e-8

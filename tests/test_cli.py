@@ -215,6 +215,17 @@ def bad_inputs(tmp_path):
         (["run", "--roughness", "F"], "roughness"),
         (["run", "--dt", "0"], "dt"),
         (["run", "--dt", "-0.001"], "dt"),
+        # a step whose scheme coefficients (1/Δt², Δt², …) do not fit in a double
+        (["run", "--dt", "1e-300", "--allow-coarse"], "dt: 1e-300 s is out of the range whose scheme coefficients"),
+        (["run", "--dt", "1e300", "--allow-coarse"], "dt: 1e+300 s is out of the range whose scheme coefficients"),
+        (["sweep", "--dt", "1e-300", "--speeds", "60", "--profiles", "1"], "dt: 1e-300 s is out of the range"),
+        # supports or damage that leave the stiffness matrix singular to working precision
+        (["run", "--support-stiffness", "1e-4"],
+         "support_stiffness: 0.0001 N/m (support 1): the bridge's stiffness matrix is singular to working precision"),
+        (["run", "--support-stiffness", "1e-200,1e-300,1e-250"], "support_stiffness: 1e-300 N/m (support 2): "),
+        (["run", "--damage", "6:8:1e-20"], "damage 1: factor 1e-20: the bridge's stiffness matrix is singular"),
+        (["info", "--damage", "6:8:0.5", "--damage", "10:11:1e-20"], "damage 2: factor 1e-20: "),
+        (["sweep", "--support-stiffness", "1e-300", "--speeds", "60", "--profiles", "1"], "support_stiffness: 1e-300"),
         (["run", "--theta", "1.3"], "theta"),
         (["run", "--integrator", "euler"], "integrator"),
         (["run", "--approach", "-1"], "approach"),
