@@ -11,6 +11,28 @@ from pathlib import Path
 from typing import Callable, Iterator
 
 
+def plain_mode(path: str | os.PathLike, default: int) -> int:
+    """The permission bits a plain ``open(path, "w")`` (``default`` 0o666) or ``os.mkdir(path)`` (0o777) would
+    leave: an existing ``path``'s own, else ``default`` less the process's umask — not the private 0600/0700
+    of the temporary names that :func:`atomic_file` and the figures' folder are first written under."""
+    with contextlib.suppress(OSError):
+        return os.stat(path).st_mode & 0o7777
+    return default & ~_umask()
+
+
+def _umask() -> int:
+    """The process's umask, read without changing it (Linux's ``/proc/self/status``; elsewhere set and
+    restored at once)."""
+    with contextlib.suppress(OSError, ValueError):
+        with open("/proc/self/status", encoding="ascii") as status:
+            for line in status:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    mask = os.umask(0o022)       # pragma: no cover - not Linux
+    os.umask(mask)
+    return mask
+
+
 @contextlib.contextmanager
 def atomic_file(path: str | os.PathLike) -> Iterator[Path]:
     """Yield a temporary path beside ``path`` for the caller to write; rename it to ``path`` when the
@@ -25,6 +47,7 @@ def atomic_file(path: str | os.PathLike) -> Iterator[Path]:
     os.close(fd)
     try:
         yield Path(temp)
+        os.chmod(temp, plain_mode(path, 0o666))   # mkstemp's file is private (0600)
         os.replace(temp, path)
     except BaseException as exc:
         with contextlib.suppress(OSError):

@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Callable
 
 from engine.study_spec import StudyResult
-from engine.files import atomic_write
+from engine.files import atomic_write, plain_mode
 
 
 
@@ -91,6 +91,7 @@ def write_figures(study: StudyResult, folder: Path) -> list[str]:
     folder = Path(folder)
     temporary = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", suffix=".part", dir=folder.parent))
     try:
+        os.chmod(temporary, plain_mode(folder, 0o777))          # mkdtemp's folder is private (0700)
         written = _draw(study, temporary, folder.name)
         if folder.exists():
             previous = temporary.with_name(f"{temporary.name}.previous")
