@@ -52,7 +52,8 @@ def mode_count(model: BridgeModel, modes: str | int, dt: float) -> int:
         if kept == 0:
             f1 = model.frequencies_hz[0]
             raise InputError(f"dt: {dt:g} s is too coarse for the bridge's first mode ({f1:.3g} Hz needs "
-                             f"dt <= {1.0 / (AUTO_STEPS_PER_PERIOD * f1):.3g} s); use a smaller dt, or modes = N")
+                             f"dt <= {1.0 / (AUTO_STEPS_PER_PERIOD * f1):.3g} s: auto would keep no mode); use a smaller dt, "
+                             f"or a number of modes (--modes N, modes = N in a file)")
         return kept
     if modes > n:
         raise InputError(f"modes: {modes} is more than the {n} modes of bridge {model.bridge.name!r} "

@@ -87,7 +87,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--out", metavar="FILE.csv|FILE.npz", help="write the time histories to a CSV or NPZ file")
     run.add_argument("--rrd", metavar="FILE.rrd", help="write a rerun recording (histories, 3D beam, factors)")
     run.add_argument("--allow-coarse", action="store_true",
-                     help="accept a time step in which the vehicle moves more than one element")
+                     help="accept a time step in which the vehicle moves more than one element, or that "
+                          "does not resolve the vehicle's frequencies")
     run.add_argument("--scenario", metavar="PRESET|FILE.toml",
                      help="several vehicles in one event, from a scenario preset (" + ", ".join(_scenario_names())
                           + ") or TOML file with [[vehicles]] tables; the file sets the bridge, the vehicles, the "

@@ -48,7 +48,10 @@ def cases(folder):
         (["run", "--dt", "0.05", "--speed", "20"], "vehicle: '2-axle' has a natural frequency of 10.2 Hz, above the "
                                                    "10 Hz that a time step of 0.05 s resolves"),
         (["run", "--vehicle", "moving-force", "--dt", "0.1", "--speed", "4"],
-         "dt: 0.1 s is too coarse for the bridge's first mode (5.66 Hz needs dt <= 0.0884 s)"),
+         "dt: 0.1 s is too coarse for the bridge's first mode (5.66 Hz needs dt <= 0.0884 s: auto would keep no "
+         "mode); use a smaller dt, or a number of modes (--modes N, modes = N in a file)"),
+        (["run", "--vehicle", "moving-force", "--dt", "0.1", "--speed", "4", "--allow-coarse"],
+         "dt: 0.1 s is too coarse for the bridge's first mode"),          # not waived: auto would keep no mode
         (["run", "--theta", "1e9"], "theta: must be <= 2"),
         (["run", "--bump", "0.05", "0.001"], "bump length: 0.001 m is shorter than two road samples (0.02 m)"),
         (["run", "--bump", "0.05", "1", "--shape-at", "500"], "shape-at: the bump at x = 500..501 m is off the vehicle's path"),
