@@ -23,8 +23,18 @@ DEFAULT_ROUGHNESS = "B"
 DEFAULT_SEED = "1"
 
 
+NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")   # -5, -0.5, -.5, -1e3, -2.5E-4
+
+
 class Parser(argparse.ArgumentParser):
-    """argparse with one-line errors ``<option>: <problem>`` and exit status 2."""
+    """argparse with one-line errors ``<option>: <problem>`` and exit status 2, and negative numbers in exponent
+    form read as values (``--acceleration -1e-3``), as argparse reads ``-5`` and ``-0.5``: its own pattern for
+    what looks like a negative number (an attribute of the parser; no option of ``vbi`` looks like one) leaves
+    the exponent out, and ``-1e-3`` was taken for an unknown option."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = NEGATIVE_NUMBER
 
     def error(self, message: str) -> None:  # type: ignore[override]
         choice = re.match(r"argument (?:--)?([\w-]+)(?:/\S+)?: invalid choice: (.+?) \(choose from (.+)\)$", message)

@@ -195,6 +195,7 @@ def bad_inputs(tmp_path):
         (["run", "--speed", "fast"], "speed"),
         (["run", "--speed", "nan"], "speed"),
         (["run", "--speed", "inf"], "speed"),
+        (["run", "--speed", "-1e3"], "speed: must be > 0 km/h, got -1000"),     # read as a value, not an option
         (["run", "--bridge", "no-such-bridge"], "no-such-bridge"),
         (["run", "--vehicle", "7-axle"], "7-axle"),
         (["run", "--bridge", str(tmp_path / "missing.toml")], "does not exist"),
@@ -328,3 +329,16 @@ def test_roughness_and_integrator_list_their_choices_and_accept_any_case(capsys)
     assert status == 0 and json.loads(out)["scenario"]["road"].startswith("ISO 8608 class C")
     status, out, err = run_cli(capsys, "run", "--integrator", "euler")
     assert status == 2 and err == "vbi: error: integrator: unknown value 'euler' (choose from wilson, newmark)\n"
+
+
+def test_negative_numbers_in_exponent_form_are_values_of_their_options():
+    """``--acceleration -2.5e-1`` (braking) is read as ``-0.25`` as ``--acceleration -0.25`` is; a negative number
+    where no option takes one is still an unrecognised argument."""
+    from engine.errors import InputError
+    from explorer.cli import build_parser
+
+    for text in ("-0.25", "-2.5e-1", "-2.5E-1", "-.25", "-25e-2"):
+        args = build_parser().parse_args(["run", "--acceleration", text])
+        assert float(args.acceleration) == -0.25, text
+    with pytest.raises(InputError, match="unrecognized arguments: -1e3"):
+        build_parser().parse_args(["run", "-1e3"])
