@@ -6,7 +6,9 @@ import numpy as np
 
 from .errors import InputError
 from .road_profile import RoadProfile, _grid
-from .validation import number, positive
+from .validation import number, positive, shown
+
+MAX_SHAPE_HEIGHT = 1.0   # m, either way: a bump, pothole, ramp or step higher than this is no road's
 
 
 
@@ -118,7 +120,10 @@ def ramp_profile(
 def _shape_profile(kind, shape, height, length, x_start, x_end, position, spacing, joint) -> RoadProfile:
     """One profile ``shape(s, height)`` of ``s = (x - position)/length`` on the grid of ``x_start .. x_end``
     (m), labelled ``"<kind> <height> m <joint> <length> m"``; the inputs checked as their names say."""
-    h = number("height", height)
+    h = number(f"{kind} height", height)
+    if abs(h) > MAX_SHAPE_HEIGHT:
+        raise InputError(f"{kind} height: {shown(h)} m is more than {MAX_SHAPE_HEIGHT:g} m either way (a road's "
+                         f"{kind}, not a wall or a pit)")
     base = positive("length", length, "m")
     start = number("position", position)
     check_shape_on_path(kind, base, start, x_start, x_end, spacing)

@@ -247,7 +247,7 @@ def allowances_text(factors: dict[str, float], table: dict[str, dict[str, float]
     """The lines of a table: one column per computed factor (``factors``: name → this run's value,
     the first row), one row per code of ``table`` (code → factor name → 1 + allowance,
     :func:`engine.codes.allowance_table`), and EN 1991-2's note."""
-    width = max([6, *map(len, factors)]) + 2
+    width = max([6, *map(len, factors), *(len(f"{v:.4f}") for v in factors.values())]) + 2   # columns never touch
     code_width = max(map(len, table)) + 2
     lines = [f"{indent}the factors and the design-code allowances, 1 + allowance (docs/model.md §5.1):",
              f"{indent}  {'':<{code_width}}" + "".join(f"{n:>{width}}" for n in factors),

@@ -54,6 +54,8 @@ def cases(folder):
          "dt: 0.1 s is too coarse for the bridge's first mode"),          # not waived: auto would keep no mode
         (["run", "--theta", "1e9"], "theta: must be <= 2"),
         (["run", "--bump", "0.05", "0.001"], "bump length: 0.001 m is shorter than two road samples (0.02 m)"),
+        (["run", "--bump", "1e9", "1", "--shape-at", "5"], "bump height: 1000000000 m is more than 1 m either way"),
+        (["run", "--ramp", "-1.5", "2", "--shape-at", "5"], "ramp height: -1.5 m is more than 1 m either way"),
         (["run", "--bump", "0.05", "1", "--shape-at", "500"], "shape-at: the bump at x = 500..501 m is off the vehicle's path"),
         (["run", "--ramp", "0.05", "1", "--shape-at", "-500"], "shape-at: the ramp at x = -500..-499 m is off"),
         (["run", "--bridge", bridge(folder, "one-element.toml", "0.5")], "span 1: 0.5 m is 1 element(s) of 0.5 m"),

@@ -390,8 +390,12 @@ def test_bump_validation():
     for length in (0.0, -1.0):
         with pytest.raises(ValueError, match=r"^length: "):
             bump_profile(0.05, length, 0.0, 5.0)
-    with pytest.raises(ValueError, match=r"^height: "):
+    with pytest.raises(ValueError, match=r"^bump height: "):
         bump_profile(float("nan"), 1.0, 0.0, 5.0)
+    for height in (1.0 + 1e-9, -2.0):                    # a road's bump or pothole, at most a metre either way
+        with pytest.raises(ValueError, match=r"^bump height: .* m is more than 1 m either way"):
+            bump_profile(height, 1.0, 0.0, 5.0)
+    assert bump_profile(-1.0, 1.0, 0.0, 5.0).heights.min() == pytest.approx(-1.0, rel=1e-12)
     with pytest.raises(ValueError, match=r"^length: "):
         ramp_profile(0.05, 0.0, 0.0, 5.0)
 
