@@ -144,7 +144,8 @@ def speed_range(text: str) -> np.ndarray:
     except ValueError:
         values = []
     if len(values) not in (1, 3) or not all(math.isfinite(v) for v in values):
-        raise InputError(f"speeds: expected START:STOP:STEP in km/h, one speed or paper, got {text!r}")
+        raise InputError(f"speeds: expected START:STOP:STEP in km/h, one speed, a list such as [40, 60, 80] "
+                         f"or paper, got {text!r}")
     if len(values) == 1:
         return speed_list(values)
     start, stop, step = values
