@@ -21,7 +21,7 @@ from engine.integrators import wilson
 from engine.modal import mode_count
 from engine.presets import load_bridge, load_vehicle
 from engine.road import iso8608_profiles
-from engine.simulate import moment_envelope, path_extent
+from engine.simulation import moment_envelope, path_extent
 
 PAIRS = [("simply-supported-15", "2-axle"), ("simply-supported-15", "5-axle"),
          ("continuous-2x15", "2-axle"), ("continuous-2x15", "5-axle")]

@@ -6,7 +6,9 @@ positive (docs/model.md). The names a notebook needs are importable from here, e
     from engine import KMH, RoadSpec, Scenario, load_bridge, load_vehicle, run_scenario
     run = run_scenario(Scenario(load_bridge("continuous-2x15"), load_vehicle("5-axle"), 100 * KMH))
 
-They are loaded on first use (``import engine`` itself imports nothing heavy).
+They are loaded on first use (``import engine`` itself imports nothing heavy). No module of the package
+has the name of an export: a submodule, once imported, is an attribute of the package, and would hide the
+export of its name (``engine.simulate`` is the function; its module is ``engine.simulation``).
 """
 
 from __future__ import annotations
@@ -21,12 +23,12 @@ _EXPORTS = {
     "load_profile_csv": "road",
     "wilson": "integrators", "newmark": "integrators",
     "KMH": "scenario", "RoadSpec": "scenario", "Scenario": "scenario", "run_scenario": "scenario",
-    "simulate": "simulate", "simulate_envelope": "simulate", "simulate_dense": "dense",
-    "path_extent": "simulate", "lift_off_intervals": "simulate",
+    "simulate": "simulation", "simulate_envelope": "simulation", "simulate_dense": "dense",
+    "path_extent": "simulation", "lift_off_intervals": "simulation",
     "static_envelope": "factors", "amplification_factors": "factors",
     "sweep": "study", "SweepResult": "study", "run_study": "study_spec", "paper_study": "study_spec",
     "load_study": "study_spec", "StudySpec": "study_spec", "StudyResult": "study_spec",
-    "ScenarioRun": "scenario", "RunResult": "simulate", "Factors": "factors",
+    "ScenarioRun": "scenario", "RunResult": "simulation", "Factors": "factors",
     "run_checks": "verification",
     "InputError": "errors",
 }

@@ -2,11 +2,11 @@
 
 A sweep needs, per crossing, only the extremes over time of the total moment at every node (and of
 the shear force at the nodes next to the supports, for the shear factors):
-:func:`engine.simulate.moment_envelope` (bilateral tyres: the approach as its exact linear map,
-only the deck marched) or :func:`engine.simulate.simulate_envelope` (unilateral tyres, which may
+:func:`engine.simulation.moment_envelope` (bilateral tyres: the approach as its exact linear map,
+only the deck marched) or :func:`engine.simulation.simulate_envelope` (unilateral tyres, which may
 lift off on the approach too). :func:`speed_factors` adds what stays the same over a sweep —
 bridge model and modal basis, static envelope (:mod:`engine.reuse`), road profiles (their
-extent does not depend on the speed, see :func:`engine.simulate.path_extent`) — from small per-process caches, so a
+extent does not depend on the speed, see :func:`engine.simulation.path_extent`) — from small per-process caches, so a
 sweep or a study pays for them once per process, in whatever order its work units come.
 
 :func:`class_factors` crosses several roughness classes in one march (bilateral tyres): the
@@ -28,7 +28,7 @@ from .march import profile_columns
 from .reuse import shared_model, shared_static_envelope
 from .road import RoadProfile, iso8608_profiles
 from .scenario import RoadSpec, Scenario
-from .simulate import moment_envelope, path_extent, simulate_envelope
+from .simulation import moment_envelope, path_extent, simulate_envelope
 
 SHEAR_PREFIX = "shear_"   # a work unit's shear factors: "shear_V0R", … (the name after it as in engine.factors.shear_sections)
 

@@ -1,7 +1,7 @@
 """The reference solver: the full coupled physical matrices assembled and solved densely at every step.
 
 Slow (for tests and ``vbi verify``); the same equations, scheme and contact rule as
-:func:`engine.simulate.simulate` with every mode kept, written without modal coordinates, so
+:func:`engine.simulation.simulate` with every mode kept, written without modal coordinates, so
 that the two paths check each other. SI units; signs as in :mod:`engine.bridge` and
 :mod:`engine.vehicle`.
 """
@@ -16,7 +16,7 @@ from .integrators import Integrator, wilson
 from .march import check_contact, make_crossing
 from .modal import modal_basis
 from .road import RoadProfile
-from .simulate import RunResult, StaticHistories
+from .simulation import RunResult, StaticHistories
 from .vehicle import Vehicle
 
 MAX_CONTACT_TRIES = 12     # re-solves of one step while its contact set changes
@@ -92,7 +92,7 @@ class _CoupledSystem:
 def simulate_dense(model: BridgeModel, vehicle: Vehicle, speed: float, road: RoadProfile,
                    approach: float = 100.0, integrator: Integrator | None = None,
                    contact: str = "bilateral", acceleration: float = 0.0) -> RunResult:
-    """Reference solution of :func:`engine.simulate.simulate` (all modes) in physical coordinates.
+    """Reference solution of :func:`engine.simulation.simulate` (all modes) in physical coordinates.
 
     For unilateral contact a tyre is out of contact for a step when the step, solved with it in
     contact, ends with its force or its compression negative, and back in when both are ≥ 0; the

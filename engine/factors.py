@@ -26,7 +26,7 @@ import numpy as np
 from . import kernel
 from .bridge import BridgeModel, Section
 from .errors import check_finite_result
-from .simulate import Envelope
+from .simulation import Envelope
 from .vehicle import Vehicle
 
 STATIC_STEP = 0.05  # m, spacing of vehicle positions for the static envelope (plus every node position)

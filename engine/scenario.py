@@ -29,7 +29,7 @@ from .road import (
     ramp_profile,
     roughness_class,
 )
-from .simulate import Envelope, RunResult, path_extent, simulate, simulate_envelope
+from .simulation import Envelope, RunResult, path_extent, simulate, simulate_envelope
 from .vehicle import Vehicle
 
 KMH = 1 / 3.6  # m/s per km/h

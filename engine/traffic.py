@@ -40,7 +40,7 @@ from .reducers import Histories
 from .road import RoadProfile
 from .scenario import (DEFAULT_CONTACT, DEFAULT_MODES, KMH, RoadSpec, _generated_road, check_step_length,
                        check_vehicle_resolved)
-from .simulate import Envelope, RunResult, StaticHistories, check_finite_run, static_moment_history
+from .simulation import Envelope, RunResult, StaticHistories, check_finite_run, static_moment_history
 from .validation import non_negative, number, positive
 from .vehicle import Vehicle
 
@@ -332,7 +332,7 @@ class Event:
 
     def road_extent(self) -> tuple[float, float]:
         """The interval of x (m) the road must cover: every axle's whole path over the event, with the margin
-        of :func:`engine.simulate.path_extent` past the bridge (the same interval for one vehicle)."""
+        of :func:`engine.simulation.path_extent` past the bridge (the same interval for one vehicle)."""
         L, X, duration = self.bridge.length, self.positions(self.time), self.n_steps * self.dt
         lo, hi = math.inf, -math.inf
         for m, ev, k in zip(self.motions, self.vehicles, self.convoy.axle_ranges):
@@ -379,7 +379,7 @@ def event_crossing(model: BridgeModel, event: Event, road: RoadProfile, integrat
 
 def simulate_event(model: BridgeModel, event: Event, road: RoadProfile, integrator: Integrator | None = None,
                    modes: str | int | None = None) -> RunResult:
-    """Time histories of ``event`` for every profile of ``road`` (the fields of :class:`engine.simulate.RunResult`
+    """Time histories of ``event`` for every profile of ``road`` (the fields of :class:`engine.simulation.RunResult`
     over the combined axles and DOFs, vehicles in order; ``front_position`` and ``speed`` are the first
     vehicle's). Raises ``FloatingPointError`` if the solution is not finite."""
     integrator = integrator or event.make_integrator()

@@ -23,7 +23,7 @@ from .factors import amplification_factors, static_envelope
 from .integrators import wilson
 from .presets import load_bridge, load_vehicle
 from .road import RoadProfile, iso8608_profiles, smooth_profile
-from .simulate import (
+from .simulation import (
     Envelope,
     lift_off_intervals,
     path_extent,

@@ -71,7 +71,7 @@ def _reach_every_function(scope: str, contact: str) -> None:
     from .factors import static_envelope
     from .integrators import wilson
     from .road import iso8608_profiles
-    from .simulate import Envelope, moment_envelope, path_extent, simulate
+    from .simulation import Envelope, moment_envelope, path_extent, simulate
     from .vehicle import sprung_mass
 
     # started as a crossing starts it: the background thread of the modes is running afterwards

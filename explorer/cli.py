@@ -221,7 +221,7 @@ def _scenario(args: argparse.Namespace):
     from engine.modal import mode_count
     from engine.reuse import shared_model
     from engine.road import check_shape_on_path
-    from engine.simulate import path_extent
+    from engine.simulation import path_extent
 
     if road.kind in ("bump", "ramp"):
         check_shape_on_path(road.kind, road.length, road.position,

@@ -13,7 +13,7 @@ import viser.uplot as up
 from engine.codes import EN_1991_2, EN_1991_2_NOTE, allowance_table
 from engine.presets import preset_names
 from engine.scenario import ScenarioRun
-from engine.simulate import lift_off_intervals
+from engine.simulation import lift_off_intervals
 from engine.study import Critical, SweepResult
 
 from . import compare as cmp
@@ -66,7 +66,7 @@ MAX_EVENTS = 50          # events listed in the Loss of contact dropdown (the ea
 def contact_events(run: ScenarioRun) -> list[dict]:
     """Every interval in which a wheel lost contact (off the road, or a bilateral tyre's force ≤ 0), in
     time order: ``{"axle" (1-based), "t_start", "t_end", "x_start", "x_end", "duration", "max_gap"}``
-    (s, m; :func:`engine.simulate.lift_off_intervals`)."""
+    (s, m; :func:`engine.simulation.lift_off_intervals`)."""
     res = run.result
     lost = (~res.in_contact[0]) | (res.contact_forces[0] <= 0.0)
     per_axle = lift_off_intervals(res, 0, lost)

@@ -14,7 +14,7 @@ import numpy as np
 from dataclasses import asdict
 
 from engine.codes import EN_1991_2, EN_1991_2_NOTE, allowance_table, code_allowances
-from engine.simulate import lift_off_intervals
+from engine.simulation import lift_off_intervals
 from engine.files import atomic_write
 
 N_BRIDGE_FREQUENCIES = 10  # bridge frequencies listed in reports

@@ -15,7 +15,7 @@ from engine.presets import load_bridge, load_vehicle
 from engine.road import iso8608_profiles
 from engine.scenario import KMH, RoadSpec, Scenario, run_scenario
 from engine.dense import simulate_dense
-from engine.simulate import path_extent, simulate
+from engine.simulation import path_extent, simulate
 from explorer.cli import main
 
 H = 1.5   # m, height of the truck body's centre of gravity above the road

@@ -281,7 +281,7 @@ def test_console_script_exit_status_and_no_traceback():
 
 
 def test_non_finite_result_fails_loudly(capsys, monkeypatch):
-    import engine.simulate as simulate
+    import engine.simulation as simulate
 
     class Poisoned(simulate.Histories):
         def add(self, row, n, out):

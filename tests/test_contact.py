@@ -15,7 +15,7 @@ from engine.integrators import newmark, wilson
 from engine.presets import load_bridge, load_vehicle
 from engine.road import RoadProfile, bump_profile, iso8608_profiles, smooth_profile
 from engine.dense import simulate_dense
-from engine.simulate import lift_off_intervals, path_extent, simulate
+from engine.simulation import lift_off_intervals, path_extent, simulate
 from engine.vehicle import GRAVITY
 
 FIELDS = ("moments", "deflection", "contact_forces", "vehicle_displacements", "vehicle_velocities", "compression")

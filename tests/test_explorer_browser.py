@@ -528,7 +528,7 @@ def test_loss_of_contact_is_highlighted(tab):
     np.testing.assert_array_equal(band, off[np.searchsorted(run.result.time, time_s)].any(axis=1).astype(float))
     # the Loss of contact list: every flight of every axle (the engine's lift-off intervals), in time order;
     # choosing one in the page goes there, paused, with that wheel drawn lifted
-    from engine.simulate import lift_off_intervals
+    from engine.simulation import lift_off_intervals
     from explorer.panels import MAX_EVENTS, event_label
 
     flights = sorted(({"axle": i + 1, **e} for i, axle in enumerate(lift_off_intervals(run.result)) for e in axle),

@@ -9,7 +9,7 @@ from engine.bridge import Bridge, build_bridge_model
 from engine.factors import amplification_factors, factor_names, static_envelope
 from engine.presets import load_bridge, load_vehicle
 from engine.scenario import KMH, RoadSpec, Scenario, run_scenario
-from engine.simulate import Envelope
+from engine.simulation import Envelope
 from engine.vehicle import moving_force
 
 P = 100e3

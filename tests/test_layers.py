@@ -48,3 +48,23 @@ def test_the_engine_exports_what_a_notebook_needs():
     code = "import sys, engine; print('engine.kernel' in sys.modules, 'numba' in sys.modules)"
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert done.stdout.split() == ["False", "False"]
+
+
+def test_every_export_is_its_module_object_even_after_every_submodule_is_imported():
+    """A submodule, once imported, becomes an attribute of the package: were one named like an export
+    (``engine.simulate`` was), ``from engine import simulate`` would give the module, not the function.
+    Checked in a fresh process that first imports every module of the engine, then every export."""
+    import subprocess
+    import sys
+
+    code = """
+import importlib, pkgutil, types, engine
+for module in pkgutil.iter_modules(engine.__path__):
+    importlib.import_module('engine.' + module.name)
+wrong = [name for name in engine.__all__
+         if isinstance(getattr(engine, name), types.ModuleType)
+         or getattr(engine, name) is not getattr(importlib.import_module('engine.' + engine._EXPORTS[name]), name)]
+print(' '.join(wrong) or 'none')
+"""
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert done.stdout.split() == ["none"], done.stdout

@@ -17,7 +17,7 @@ from engine.errors import InputError
 from engine.factors import amplification_factors, static_envelope
 from engine.presets import load_bridge, load_vehicle
 from engine.scenario import KMH, RoadSpec, Scenario, build_road
-from engine.simulate import Envelope, simulate
+from engine.simulation import Envelope, simulate
 from explorer.cli import main
 
 SIX_SPANS = dataclasses.replace(load_bridge("continuous-3x15"), spans=(15.0,) * 6, name="six-spans")

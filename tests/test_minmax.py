@@ -16,7 +16,7 @@ from engine.minmax import max_of_finite, maximum, min_of_finite, minimum
 from engine.presets import load_bridge, load_vehicle
 from engine.reducers import history_extremes
 from engine.road import iso8608_profiles
-from engine.simulate import moment_envelope, path_extent
+from engine.simulation import moment_envelope, path_extent
 
 
 @njit(cache=False)
@@ -76,7 +76,7 @@ def test_a_nan_in_one_step_of_a_study_crossing_is_in_its_last_totals_and_is_an_e
     heights[heights.shape[0] // 2, 1] = np.nan                        # one sample under the deck, profile 1 only
     with pytest.raises(FloatingPointError, match="run: the result contains NaN or inf"):
         moment_envelope(model, vehicle, speed, road, 10.0, integrator, "auto", heights=(heights, slopes))
-    monkeypatch.setattr(importlib.import_module("engine.simulate"), "check_finite_result", lambda name, *arrays: None)
+    monkeypatch.setattr(importlib.import_module("engine.simulation"), "check_finite_result", lambda name, *arrays: None)
     envelope = moment_envelope(model, vehicle, speed, road, 10.0, integrator, "auto", heights=(heights, slopes))
     for totals in envelope.last_totals:                                # (n_nodes, padded profile columns)
         np.testing.assert_array_equal(np.isfinite(totals[:, :3]).all(axis=0), [True, False, True])

@@ -15,7 +15,7 @@ from engine.march import _kernel_inputs, make_crossing
 from engine.modal import AUTO_STEPS_PER_PERIOD, ModalBasis, mode_count, modal_basis
 from engine.presets import load_bridge, load_vehicle
 from engine.road import iso8608_profiles, smooth_profile
-from engine.simulate import moment_envelope, path_extent, simulate
+from engine.simulation import moment_envelope, path_extent, simulate
 
 PAPER = [("simply-supported-15", "2-axle"), ("simply-supported-15", "5-axle"),
          ("continuous-2x15", "2-axle"), ("continuous-2x15", "5-axle")]

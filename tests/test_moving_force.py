@@ -20,7 +20,7 @@ from engine import references
 from engine.bridge import Bridge, build_bridge_model
 from engine.integrators import newmark, wilson
 from engine.road import smooth_profile
-from engine.simulate import path_extent, simulate, static_moment_history
+from engine.simulation import path_extent, simulate, static_moment_history
 from engine.vehicle import moving_force
 
 L, E, I, MU = 15.0, 35e9, 0.5273, 28125.0

@@ -10,7 +10,7 @@ from engine.bridge import Bridge, build_bridge_model
 from engine.factors import shear_sections, static_envelope
 from engine.presets import load_bridge, load_vehicle
 from engine.scenario import KMH, RoadSpec, Scenario, run_scenario
-from engine.simulate import static_moment_history
+from engine.simulation import static_moment_history
 
 
 def _node_aligned_fronts(model, vehicle, count=40, seed=0):

@@ -12,7 +12,7 @@ from engine.integrators import newmark, wilson
 from engine.presets import load_bridge, load_vehicle
 from engine.road import iso8608_profiles
 from engine.dense import simulate_dense
-from engine.simulate import Envelope, check_finite_run, path_extent, simulate, simulate_envelope
+from engine.simulation import Envelope, check_finite_run, path_extent, simulate, simulate_envelope
 
 VEHICLES = ["2-axle", "5-axle", "sprung-mass", "moving-force"]
 INTEGRATORS = {"wilson": lambda: wilson(0.005), "newmark": lambda: newmark(0.005)}

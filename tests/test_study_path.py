@@ -21,7 +21,7 @@ from engine.presets import load_bridge, load_vehicle
 from engine.road import RoadProfile, iso8608_profiles
 from engine.scenario import KMH, RoadSpec, Scenario, run_scenario
 from engine.dense import simulate_dense
-from engine.simulate import crossing_grid, moment_envelope, path_extent
+from engine.simulation import crossing_grid, moment_envelope, path_extent
 
 VEHICLES = ["2-axle", "5-axle", "sprung-mass", "moving-force"]
 
@@ -164,7 +164,7 @@ def test_study_factors_equal_the_dense_solution_for_the_paper_pairs(bridge, vehi
     kernels forced in turn; refined, these factors are within 5.4e-11 of the dense solution whichever of
     OpenBLAS's kernels (Haswell, Sandybridge, Prescott, Zen) is forced."""
     from engine.factors import amplification_factors, static_envelope
-    from engine.simulate import Envelope
+    from engine.simulation import Envelope
 
     b, v = load_bridge(bridge), load_vehicle(vehicle)
     model = build_bridge_model(b)

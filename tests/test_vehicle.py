@@ -13,7 +13,7 @@ from engine.errors import InputError
 from engine.integrators import newmark, wilson
 from engine.presets import load_vehicle
 from engine.road import bump_profile, smooth_profile
-from engine.simulate import path_extent, simulate
+from engine.simulation import path_extent, simulate
 from engine.vehicle import GRAVITY, sprung_mass
 
 # docs/model.md §2 tables ------------------------------------------------------------

@@ -209,12 +209,12 @@ def test_warm_up_refuses_an_unknown_scope():
 
 
 def test_a_compile_failure_is_one_line_and_exit_status_1(capsys, monkeypatch):
-    import engine.simulate
+    import engine.simulation
 
     def fail(*args, **kwargs):
         raise TypingError("Failed in nopython mode pipeline (step: nopython frontend)\nNo implementation of ...")
 
-    monkeypatch.setattr(engine.simulate, "simulate", fail)
+    monkeypatch.setattr(engine.simulation, "simulate", fail)
     assert main(["run", "--approach", "5"]) == 1
     out, err = capsys.readouterr()
     assert out == ""
