@@ -21,7 +21,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from .errors import check_finite_result
+from .errors import InputError, check_finite_result
 from .factors import factor_values, shear_sections
 from .iso8608 import gd_draws
 from .march import profile_columns
@@ -51,6 +51,7 @@ def speed_factors(scenario: Scenario, n_profiles: int) -> dict[str, np.ndarray]:
     with ``n_profiles`` profiles, to round-off.
     """
     s = scenario
+    _random_road(s)
     model = shared_model(s.bridge)
     scheme = s.make_integrator()
     road, columns = _road(s.road.roughness, s.road.seed, n_profiles,
@@ -62,6 +63,14 @@ def speed_factors(scenario: Scenario, n_profiles: int) -> dict[str, np.ndarray]:
     envelope = simulate_envelope(model, s.vehicle, s.speed, road, s.approach, scheme, s.modes, s.contact,
                                  deflections=False, heights=columns, acceleration=s.acceleration, shears=True)
     return _row(s, envelope.moment_max, envelope.moment_min, envelope.shear_max[:, nodes], envelope.shear_min[:, nodes])
+
+
+def _random_road(scenario: Scenario) -> None:
+    """:class:`InputError` unless ``scenario``'s road is random (ISO 8608): the profiles here are drawn from
+    its class and seed, never a bump, a ramp or a file."""
+    if scenario.road.kind != "iso8608":
+        raise InputError(f"road: the factors of many profiles need a random road (kind iso8608), got kind "
+                         f"{scenario.road.kind!r}")
 
 
 def _shear_nodes(model) -> np.ndarray:
@@ -120,6 +129,7 @@ def class_factors(scenario: Scenario, classes: tuple[str, ...], n_profiles: int)
     the same arithmetic. Unilateral tyres, an accelerating vehicle or a single class run class by class.
     """
     s = scenario
+    _random_road(s)
     rough = [c for c in classes if c != "smooth"]
     if s.contact != "bilateral" or s.acceleration != 0.0 or len(classes) == 1 or not rough:
         return {c: speed_factors(replace(s, road=RoadSpec(roughness=c, seed=s.road.seed)), n_profiles)

@@ -671,6 +671,10 @@ class _Assembly:
         in the caller's thread: measured, as fast as in the solver's thread beside a crossing's road generation,
         about 5 % of a crossing), Rayleigh damping and moment operator."""
         bridge, M, K = self.bridge, self.M, self.K
+        if not (np.all(np.isfinite(omega)) and np.all(np.isfinite(modes))):
+            raise InputError(f"bridge: E {shown(bridge.E)} Pa, I {shown(bridge.I)} m⁴ and mass_per_length "
+                             f"{shown(bridge.mass_per_length)} kg/m give natural frequencies or modes that double "
+                             f"precision cannot hold")
         if not self.sparse:
             omega, modes = eigen.refine_modes(K, M, omega, modes)
         zeta = bridge.damping_ratio

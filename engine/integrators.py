@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import InputError
-from .validation import positive, shown
+from .validation import number, positive, shown
 
 WILSON_THETA = 1.420815
 MIN_STABLE_THETA = 1.37
@@ -96,12 +96,19 @@ def _wilson(dt: float, theta: float) -> Integrator:
 
 
 def newmark(dt: float = 0.002, gamma: float = 0.5, beta: float = 0.25) -> Integrator:
-    """Newmark-β method; the default (γ = 1/2, β = 1/4) is the average acceleration rule. ``dt`` in s."""
+    """Newmark-β method; the default (γ = 1/2, β = 1/4) is the average acceleration rule. ``dt`` in s; ``gamma``
+    and ``beta`` dimensionless, of an unconditionally stable scheme only: γ ≥ 1/2 and β ≥ (γ + 1/2)²/4."""
+    positive("dt", dt)
+    gamma, beta = number("gamma", gamma), number("beta", beta)
+    if gamma < 0.5:
+        raise InputError(f"gamma: Newmark's scheme is unconditionally stable only for gamma >= 0.5, got {shown(gamma)}")
+    if beta < 0.25 * (gamma + 0.5) ** 2 * (1.0 - 1e-12):        # (1 - 1e-12): the bound itself rounds
+        raise InputError(f"beta: Newmark's scheme with gamma = {shown(gamma)} is unconditionally stable only for "
+                         f"beta >= (gamma + 0.5)²/4 = {0.25 * (gamma + 0.5) ** 2:g}, got {shown(beta)}")
     return _representable(dt, lambda: _newmark(dt, gamma, beta))
 
 
 def _newmark(dt: float, gamma: float, beta: float) -> Integrator:
-    positive("dt", dt)
     b0, b1, b2 = 1 / (beta * dt * dt), 1 / (beta * dt), 1 / (2 * beta) - 1
     c0, c1, c2 = gamma / (beta * dt), gamma / beta - 1, dt * (gamma / (2 * beta) - 1)
     # x = u_{n+1}; a_{n+1} = b0 (x - u) - b1 v - b2 a; v_{n+1} = v + dt((1-γ) a + γ a_{n+1})

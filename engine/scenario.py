@@ -80,8 +80,9 @@ class Scenario:
     ``contact``: ``"bilateral"`` (the paper's linear tyre) or ``"unilateral"`` (wheels lift off).
     ``acceleration`` (m/s², default 0): a constant acceleration, negative for braking, from ``speed``
     at the start of the approach; the vehicle may not stop before its last axle has left the bridge.
-    ``allow_coarse``: accept a time step in which the vehicle moves more than one element
-    (:func:`check_step_length`).
+    ``allow_coarse`` (a bool): accept a time step in which the vehicle moves more than one element
+    (:func:`check_step_length`) or that does not resolve the vehicle's natural frequencies
+    (:func:`check_vehicle_resolved`).
     """
 
     bridge: Bridge
@@ -104,6 +105,8 @@ class Scenario:
         self.make_integrator()  # validates dt, theta and the method name
         object.__setattr__(self, "modes", check_modes(self.modes))
         check_contact(self.contact)
+        if not isinstance(self.allow_coarse, (bool, np.bool_)):
+            raise InputError(f"allow_coarse: must be True or False, got {self.allow_coarse!r}")
         crossing_steps(self.bridge.length, self.vehicle.length, self.speed, self.approach, self.dt,
                        self.acceleration)      # a vehicle that would stop on the way is refused here
         if not self.allow_coarse:

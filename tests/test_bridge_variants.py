@@ -159,3 +159,11 @@ def test_a_stiffness_matrix_singular_to_working_precision_is_an_input_error_nami
     model = build_bridge_model(dataclasses.replace(soft, support_stiffness=1e7), eigen_solver=solver)
     K = model.K.toarray() if solver == "sparse" else model.K
     assert np.abs(K @ model.static_flexibility - np.eye(model.n_free)).max() < 1e-8
+
+
+def test_properties_whose_modes_double_precision_cannot_hold_are_an_input_error():
+    """A mass per length of 1e-300 kg/m gives frequencies beyond a double: an error naming the properties,
+    not NaN modes that a run reports later as a time step too coarse for an infinite frequency."""
+    with pytest.raises(InputError, match=r"^bridge: E 35000000000 Pa, I 0.5273 m⁴ and mass_per_length 1e-300 kg/m "
+                                         r"give natural frequencies or modes that double precision cannot hold"):
+        build_bridge_model(Bridge(spans=(15.0,), mass_per_length=1e-300))

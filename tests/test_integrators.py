@@ -226,3 +226,23 @@ def test_wilson_rejects_unstable_theta():
 def test_rejects_non_positive_dt(make, dt):
     with pytest.raises(InputError, match="dt"):
         make(dt)
+
+
+@pytest.mark.parametrize("gamma, beta, field", [(0.4, 0.25, "gamma"), (float("nan"), 0.25, "gamma"),
+                                                (0.5, 0.0, "beta"), (0.5, -1.0, "beta"), (0.6, 0.25, "beta")])
+def test_newmark_takes_only_an_unconditionally_stable_gamma_and_beta(gamma, beta, field):
+    """γ ≥ 1/2 and β ≥ (γ + 1/2)²/4, or an error naming the parameter (not a division by zero reported as dt)."""
+    with pytest.raises(InputError, match=f"^{field}: "):
+        newmark(0.002, gamma, beta)
+
+
+def test_newmark_at_its_stability_bound_is_stable():
+    """β = (γ + 1/2)²/4 exactly, γ = 0.6: the free response of an undamped oscillator stays bounded over many
+    periods at a large ω Δt (the scheme's spectral radius is at most 1)."""
+    scheme = newmark(0.01, 0.6, 0.25 * 1.1 ** 2)
+    omega = 2000.0                                            # ω Δt = 20
+    M, C, K = np.eye(1), np.zeros((1, 1)), np.array([[omega ** 2]])
+    state = (np.ones(1), np.zeros(1), -omega ** 2 * np.ones(1))
+    for _ in range(2000):
+        state = scheme.step(M, C, K, np.zeros(1), np.zeros(1), state)
+    assert np.all(np.isfinite(state[0])) and abs(state[0][0]) <= 1.0 + 1e-9

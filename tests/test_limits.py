@@ -144,3 +144,21 @@ def test_estimates_grow_with_the_job():
     # the default crossing is far inside the budget; its estimate is of the right order (histories ~ 10 MB)
     assert 1e6 < one.bytes < 1e8
     assert limits.model_dofs(b) == (61, 119)
+
+
+def test_allow_coarse_is_a_bool_and_waives_the_vehicle_frequency_rule_too():
+    """``Scenario.allow_coarse`` waives both time-step rules of the README's Limits (the step length and the
+    vehicle's frequencies), and only a bool turns it on: ``"no"`` is an error, not a truthy yes."""
+    import pytest
+
+    from engine.errors import InputError
+    from engine.presets import load_bridge
+    from engine.scenario import Scenario
+    from engine.vehicle import sprung_mass
+
+    bridge, stiff = load_bridge("continuous-2x15"), sprung_mass(1e3, 1e9, 0.0)      # 159 Hz: needs dt <= 3.1 ms
+    with pytest.raises(InputError, match="^vehicle: 'sprung-mass' has a natural frequency of 159 Hz, above the 100 Hz"):
+        Scenario(bridge=bridge, vehicle=stiff, speed=20.0, dt=0.005)
+    Scenario(bridge=bridge, vehicle=stiff, speed=20.0, dt=0.005, allow_coarse=True)
+    with pytest.raises(InputError, match="^allow_coarse: must be True or False, got 'no'"):
+        Scenario(bridge=bridge, vehicle=stiff, speed=20.0, allow_coarse="no")

@@ -240,3 +240,17 @@ def test_classes_crossed_in_one_march_with_a_batch_off_the_padding(n_profiles):
         for name, values in alone.items():
             if not name.endswith("_x"):
                 np.testing.assert_allclose(rows[c][name], values, rtol=1e-11, atol=0, err_msg=f"{c} {name}")
+
+
+def test_the_study_path_refuses_a_road_that_is_not_random():
+    """The factors of many profiles draw the profiles from the road's class and seed: a scenario with a bump
+    (or a ramp, or a file) is an error naming the road, not silently a class-B study."""
+    from engine.batch import class_factors
+    from engine.errors import InputError
+
+    bump = Scenario(bridge=load_bridge("simply-supported-15"), vehicle=load_vehicle("2-axle"), speed=20.0,
+                    road=RoadSpec(kind="bump", height=0.05, length=1.0, position=5.0), approach=5.0)
+    with pytest.raises(InputError, match="^road: the factors of many profiles need a random road .* 'bump'"):
+        speed_factors(bump, 2)
+    with pytest.raises(InputError, match="^road: "):
+        class_factors(bump, ("A", "B"), 2)
