@@ -496,7 +496,9 @@ def _moment_matrix(n_nodes: int, le: float, EI: np.ndarray, free: np.ndarray, sp
 
 
 def build_bridge_model(bridge: Bridge, eigen_solver: str = "auto") -> BridgeModel:
-    """Assemble the FE matrices, modes and Rayleigh damping of ``bridge``.
+    """Assemble the FE matrices, modes and Rayleigh damping of ``bridge``: ``M`` (kg), ``K`` (N/m), ``C`` (N·s/m)
+    on the free DOFs (vertical displacements w upward positive, m; rotations dw/dx, rad),
+    ``omega`` (rad/s) ascending and mass-normalised ``modes`` (1/√kg) (:class:`BridgeModel`).
 
     ``eigen_solver``: ``"dense"`` (every mode), ``"sparse"`` (sparse matrices, only the lowest modes, more
     on request: :meth:`BridgeModel.solve_modes`) or ``"auto"`` — dense up to

@@ -92,7 +92,9 @@ class _CoupledSystem:
 def simulate_dense(model: BridgeModel, vehicle: Vehicle, speed: float, road: RoadProfile,
                    approach: float = 100.0, integrator: Integrator | None = None,
                    contact: str = "bilateral", acceleration: float = 0.0) -> RunResult:
-    """Reference solution of :func:`engine.simulation.simulate` (all modes) in physical coordinates.
+    """Reference solution of :func:`engine.simulation.simulate` (all modes) in physical coordinates: the same
+    arguments (``speed`` m/s, ``approach`` m, ``acceleration`` m/s², negative for braking) and the same
+    :class:`engine.simulation.RunResult` (SI units, upward positive, sagging positive).
 
     For unilateral contact a tyre is out of contact for a step when the step, solved with it in
     contact, ends with its force or its compression negative, and back in when both are ≥ 0; the

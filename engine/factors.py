@@ -69,7 +69,9 @@ def static_envelope(model: BridgeModel, vehicle: Vehicle, step: float = STATIC_S
     maximum and minimum at every reference section (moments) and every :func:`shear_sections`
     node (shear), a grid ten times finer (the FE influence lines are cubic inside the loaded
     element, so their extremes may fall between samples). Returns the extremes over all positions:
-    exact at those sections, and at the other nodes to the coarse grid's resolution.
+    exact at those sections, and at the other nodes to the coarse grid's resolution — ``moment_max`` /
+    ``moment_min`` (N·m, sagging positive: the minimum is the largest hogging moment) and ``shear_max`` /
+    ``shear_min`` (N, :attr:`engine.bridge.BridgeModel.shear_matrix`'s sign) per node. ``step`` in m.
     """
     end = model.length + vehicle.length
     grid = np.linspace(0.0, end, int(np.ceil(end / step)) + 1)
@@ -158,9 +160,10 @@ class ShearResult:
 class Factors:
     """Amplification factors of one crossing for ``n_p`` profiles.
 
-    ``values``: factor name → (n_p,) array. ``sections``: name → :class:`SectionResult`.
+    ``values``: factor name → (n_p,) array (dimensionless). ``sections``: name → :class:`SectionResult`.
     ``max_total_sagging`` / ``max_total_hogging``: (n_p,) magnitudes (N·m) and their
-    x locations (m). ``min_contact_force``: (n_p, n_axles) N. ``shear``: name → :class:`ShearResult`
+    x locations (m from the bridge's left end). ``min_contact_force``: (n_p, n_axles) N, positive in
+    compression (≤ 0: the tyre lost contact). ``shear``: name → :class:`ShearResult`
     next to every support (empty when the run kept no shear).
     """
 
@@ -217,7 +220,9 @@ def factor_values(model: BridgeModel, moment_max: np.ndarray, moment_min: np.nda
 
 
 def amplification_factors(model: BridgeModel, envelope: Envelope, static: StaticEnvelope) -> Factors:
-    """Every factor of docs/model.md §5 from the dynamic :class:`Envelope` and the :class:`StaticEnvelope`."""
+    """Every factor of docs/model.md §5 from the dynamic :class:`Envelope` and the :class:`StaticEnvelope` of the
+    same ``model``: dimensionless ratios of the largest total to the largest static moment (sagging positive;
+    the hogging factors of magnitudes of negative moments), and of shear magnitudes next to the supports."""
     x = model.x_nodes
     m_max, m_min = envelope.moment_max, envelope.moment_min        # (n_p, n_nodes)
     values = factor_values(model, m_max, m_min, static)

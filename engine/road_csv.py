@@ -22,7 +22,8 @@ def _is_number(text: str) -> bool:
 
 
 def load_profile_csv(path: str | os.PathLike) -> RoadProfile:
-    """Read a measured profile from a two-column CSV file ``x,height`` (m, m).
+    """Read a measured profile from a two-column CSV file ``x,height`` (m, m; x along the road, height
+    upward positive).
 
     Format: one ``x,height`` pair per line, comma separated. The first
     non-blank line is skipped as a header if its first field is not a number.

@@ -32,7 +32,8 @@ from .road import (
 from .simulation import Envelope, RunResult, path_extent, simulate, simulate_envelope
 from .vehicle import Vehicle
 
-KMH = 1 / 3.6  # m/s per km/h
+KMH = 1 / 3.6
+"""m/s per km/h: ``100 * KMH`` is 100 km/h in m/s (the engine's speeds are in m/s)."""
 
 
 @dataclass(frozen=True)
@@ -182,7 +183,11 @@ def _generated_road(spec: RoadSpec, extent: tuple[float, float], n_profiles: int
 
 @dataclass
 class ScenarioRun:
-    """Everything one run of a scenario produced (``elapsed_s`` covers the whole job)."""
+    """Everything one run of a scenario produced: the scenario, its bridge model and road (m), the static
+    envelope (N·m, N; :func:`engine.factors.static_envelope`), the factors (:class:`engine.factors.Factors`), the
+    histories (:class:`engine.simulation.RunResult`, or None for a factors-only run) and the dynamic envelope
+    (:class:`engine.simulation.Envelope`); SI units, upward positive, sagging positive. ``elapsed_s`` (s) covers
+    the whole job."""
 
     scenario: Scenario
     model: BridgeModel

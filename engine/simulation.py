@@ -123,7 +123,8 @@ class RunResult:
 
 def path_extent(bridge_length: float, vehicle: Vehicle, speed: float, approach: float,
                 dt: float) -> tuple[float, float]:
-    """Interval of x (m) that the road profile must cover for this crossing.
+    """Interval of x (m, from the bridge's left end) that the road profile must cover for this crossing of a
+    bridge ``bridge_length`` (m) long at ``speed`` (m/s), with an ``approach`` (m) and time step ``dt`` (s).
 
     From the last axle's start, ``-approach - vehicle.length``, to
     ``bridge_length + vehicle.length + max(1 m, 2·speed·dt)``, which is past the front axle's last
@@ -270,7 +271,8 @@ def simulate_envelope(model: BridgeModel, vehicle: Vehicle, speed: float, road: 
                       contact: str = "bilateral", deflections: bool = True,
                       heights: tuple[np.ndarray, np.ndarray] | None = None, acceleration: float = 0.0,
                       shears: bool = False) -> Envelope:
-    """Like :func:`simulate` but reduce on the fly to an :class:`Envelope` (no histories kept).
+    """Like :func:`simulate` (the same arguments and units: ``speed`` m/s, ``approach`` m, ``acceleration`` m/s²)
+    but reduce on the fly to an :class:`Envelope` (no histories kept; N·m, m upward positive, N).
 
     Memory stays bounded whatever the number of profiles and steps; use it for batches.
     ``deflections`` False leaves ``deflection_min`` zero (faster); ``heights``: the road's heights

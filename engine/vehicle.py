@@ -46,7 +46,9 @@ class Body:
 
 @dataclass(frozen=True)
 class Axle:
-    """One axle (SI units).
+    """One axle (SI units): ``offset`` (m behind the front axle, ≥ 0), ``static_load`` (N, the downward
+    force it puts on the road at rest, positive), ``unsprung_mass`` (kg), ``tyre_stiffness`` /
+    ``suspension_stiffness`` (N/m), ``tyre_damping`` / ``suspension_damping`` (N·s/m).
 
     ``body`` is the index of the body its suspension carries, or ``None`` for an
     axle whose mass sits directly on its tyre (sprung-mass model) or that is a
@@ -69,7 +71,10 @@ class Axle:
 
 @dataclass(frozen=True)
 class Vehicle:
-    """A vehicle: bodies, axles and its model kind (``multibody``, ``moving-force`` or ``sprung-mass``)."""
+    """A vehicle: bodies (:class:`Body`), axles (:class:`Axle`, front first; SI units) and its model kind
+    (``multibody``, ``moving-force`` or ``sprung-mass``). Its DOFs are the bodies' bounce (m) and pitch (rad)
+    and the axles' vertical displacements (m), from static equilibrium, upward positive; a pitch is
+    positive when the front rises."""
 
     name: str
     model: str
