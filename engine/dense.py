@@ -13,10 +13,8 @@ import numpy as np
 from .bridge import BridgeModel
 from .errors import check_finite_result
 from .integrators import Integrator, wilson
-from .march import check_contact, make_crossing
-from .modal import modal_basis
 from .road import RoadProfile
-from .simulation import RunResult, StaticHistories
+from .simulation import RunResult, StaticHistories, checked_crossing
 from .vehicle import Vehicle
 
 MAX_CONTACT_TRIES = 12     # re-solves of one step while its contact set changes
@@ -102,9 +100,7 @@ def simulate_dense(model: BridgeModel, vehicle: Vehicle, speed: float, road: Roa
     out of contact in any try is taken out, the step solved once more and counted as unsettled).
     """
     integrator = integrator or wilson()
-    check_contact(contact)
-    c = make_crossing(modal_basis(model, "all", integrator.dt), vehicle, speed, road, approach, integrator,
-                      acceleration)
+    c = checked_crossing(model, vehicle, speed, road, approach, integrator, "all", contact, acceleration)
     return dense_march(model, vehicle, c, road, integrator, contact, vehicle.inertial_loads(acceleration))
 
 

@@ -25,7 +25,8 @@ import numpy as np
 
 from . import kernel
 from .bridge import BridgeModel, Section
-from .errors import check_finite_result
+from .errors import InputError, check_finite_result
+from .validation import positive
 from .simulation import Envelope
 from .vehicle import Vehicle
 
@@ -73,6 +74,9 @@ def static_envelope(model: BridgeModel, vehicle: Vehicle, step: float = STATIC_S
     ``moment_min`` (N·m, sagging positive: the minimum is the largest hogging moment) and ``shear_max`` /
     ``shear_min`` (N, :attr:`engine.bridge.BridgeModel.shear_matrix`'s sign) per node. ``step`` in m.
     """
+    positive("step", step, "m")
+    if isinstance(refine_levels, bool) or not isinstance(refine_levels, (int, np.integer)) or refine_levels < 0:
+        raise InputError(f"refine_levels: must be a whole number >= 0, got {refine_levels!r}")
     end = model.length + vehicle.length
     grid = np.linspace(0.0, end, int(np.ceil(end / step)) + 1)
     on_nodes = (model.x_nodes[None, :] + vehicle.axle_offsets[:, None]).ravel()

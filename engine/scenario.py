@@ -100,6 +100,11 @@ class Scenario:
     acceleration: float = 0.0
 
     def __post_init__(self) -> None:
+        for field_name, kind, hint in (("bridge", Bridge, "load_bridge('continuous-2x15')"),
+                                       ("vehicle", Vehicle, "load_vehicle('5-axle')"), ("road", RoadSpec, "RoadSpec()")):
+            value = getattr(self, field_name)
+            if not isinstance(value, kind):
+                raise InputError(f"{field_name}: expected a {kind.__name__}, e.g. {hint}, got {value!r}")
         positive("speed", self.speed)
         non_negative("approach", self.approach)
         object.__setattr__(self, "acceleration", number("acceleration", self.acceleration))

@@ -175,8 +175,10 @@ def static_moment_history(model: BridgeModel, vehicle: Vehicle, X: np.ndarray, q
     return out
 
 
-def _checked_crossing(model, vehicle, speed, road, approach, integrator, modes, contact,
-                      acceleration: float = 0.0) -> Crossing:
+def checked_crossing(model, vehicle, speed, road, approach, integrator, modes, contact,
+                     acceleration: float = 0.0) -> Crossing:
+    """The :class:`~engine.march.Crossing` of :func:`simulate`'s arguments (``speed`` m/s, ``approach`` m,
+    ``acceleration`` m/s²) once ``speed``, ``approach`` and ``contact`` are checked (:class:`InputError`)."""
     positive("speed", speed)
     non_negative("approach", approach)
     check_contact(contact)
@@ -208,7 +210,7 @@ def simulate(model: BridgeModel, vehicle: Vehicle, speed: float, road: RoadProfi
         Raises ``FloatingPointError`` if the solution is not finite.
     """
     integrator = integrator or wilson()
-    c = _checked_crossing(model, vehicle, speed, road, approach, integrator, modes, contact, acceleration)
+    c = checked_crossing(model, vehicle, speed, road, approach, integrator, modes, contact, acceleration)
     h = Histories()
     unsettled = march(c, h, contact)
     result = RunResult(
@@ -280,7 +282,7 @@ def simulate_envelope(model: BridgeModel, vehicle: Vehicle, speed: float, road: 
     extremes at every node (``shear_max``/``shear_min``; slower).
     """
     integrator = integrator or wilson()
-    c = _checked_crossing(model, vehicle, speed, road, approach, integrator, modes, contact, acceleration)
+    c = checked_crossing(model, vehicle, speed, road, approach, integrator, modes, contact, acceleration)
     reducer = MomentEnvelope(deflections=deflections, contact=True,
                              shear_nodes=np.arange(model.n_nodes) if shears else None)
     march(c, reducer, contact, heights=heights)
@@ -308,7 +310,7 @@ def moment_envelope(model: BridgeModel, vehicle: Vehicle, speed: float, road: Ro
     (n_scaled, n_ref, n_nodes); with ``shear_nodes`` the shear extremes (N) at those nodes,
     ``shear_max``/``shear_min`` (n_p, n_shear) and ``scaled_shear_max``/``scaled_shear_min``.
     """
-    c = _checked_crossing(model, vehicle, speed, road, approach, integrator, modes, "bilateral")
+    c = checked_crossing(model, vehicle, speed, road, approach, integrator, modes, "bilateral")
     entry = entry_state(c.tables, speed, road, c.X[:c.first_coupled + 1], heights)
     reducer = MomentEnvelope(scales=scales, shear_nodes=shear_nodes)
     march(c, reducer, "bilateral", entry=entry, heights=heights)
