@@ -35,7 +35,7 @@ import numpy as np
 from . import kernel
 from .approach import entry_state
 from .bridge import BridgeModel
-from .errors import check_finite_result
+from .errors import InputError, check_finite_result
 from .validation import non_negative, positive
 from .integrators import Integrator, wilson
 from .march import (CONTACT_MODELS, Crossing, check_contact, crossing_grid, make_crossing,  # noqa: F401 (re-exported)
@@ -331,6 +331,12 @@ def lift_off_intervals(result: RunResult, profile: int = 0, lost: np.ndarray | N
     "off the surface" by another condition, e.g. a bilateral tyre's force ≤ 0 (its "gap" is then how
     far the pulling tyre is stretched).
     """
+    n_p, n_t, n_axles = result.in_contact.shape
+    if isinstance(profile, bool) or not isinstance(profile, (int, np.integer)) or not 0 <= profile < n_p:
+        raise InputError(f"profile: must be a whole number 0 .. {n_p - 1} (the run's profiles), got {profile!r}")
+    if lost is not None and np.shape(lost) != (n_t, n_axles):
+        raise InputError(f"lost: must have the shape (n_t, n_axles) = ({n_t}, {n_axles}) of the run, got "
+                         f"{np.shape(lost)}")
     out = []
     for i in range(result.axle_positions.shape[1]):
         off = ~result.in_contact[profile, :, i] if lost is None else np.asarray(lost[:, i], dtype=bool)

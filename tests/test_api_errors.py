@@ -31,3 +31,21 @@ def test_the_python_api_names_a_bad_argument_instead_of_failing_inside():
         with pytest.raises(InputError) as caught:
             call()
         assert str(caught.value).startswith(message), (message, str(caught.value))
+
+
+def test_lift_off_intervals_names_a_profile_the_run_does_not_have():
+    """``lift_off_intervals(result, profile)``: a profile past the run's, a negative one (which numpy would read
+    from the end) or a fraction is an error naming ``profile``; a ``lost`` mask of another shape names ``lost``."""
+    import numpy as np
+
+    from engine import build_bridge_model, lift_off_intervals, load_bridge, load_vehicle, simulate, smooth_profile
+    from engine.errors import InputError
+
+    model = build_bridge_model(load_bridge("simply-supported-15"))
+    run = simulate(model, load_vehicle("2-axle"), 20.0, smooth_profile(-30.0, 40.0), approach=5.0)
+    assert lift_off_intervals(run, 0) == [[], []]                       # a smooth road: no flight
+    for profile in (1, -1, 0.5, True):
+        with pytest.raises(InputError, match=r"^profile: must be a whole number 0 \.\. 0 "):
+            lift_off_intervals(run, profile)
+    with pytest.raises(InputError, match=r"^lost: must have the shape \(n_t, n_axles\)"):
+        lift_off_intervals(run, 0, np.zeros((3, 2), dtype=bool))
