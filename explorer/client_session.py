@@ -47,6 +47,7 @@ class ClientSession:
         self.event_run = event_run
         self.output_dir = output_dir
         self.settings = settings or ss.Settings()
+        self.server_settings = self.settings    # the server's --modes and --contact, which the lecture presets restore
         self.lock = threading.RLock()
         self._request_lock = threading.RLock()   # one settings change at a time (:meth:`request`, controls.bind)
         self._readout_lock = threading.Lock()    # the sliders' value lines (controls.bind_readout)

@@ -361,12 +361,14 @@ def _replot(session, x_axis: str | None = None, tall: bool | None = None) -> Non
 
 def choose_preset(session, name: str) -> None:
     """Run the Lecture preset ``name`` (:data:`explorer.session.LECTURE_PRESETS`) and show its settings in
-    the controls; the blank entry does nothing."""
+    the controls; the blank entry does nothing. The modes and the tyre contact are the server's
+    (``--modes``, ``--contact``), whatever the tab chose before: a preset is its case exactly."""
     if name == ss.NO_PRESET:
         return
     if name not in ss.LECTURE_PRESETS:
         raise InputError(f"lecture preset: unknown {name!r}")
-    session.request(**ss.LECTURE_PRESETS[name])
+    server = session.server_settings
+    session.request(modes=server.modes, contact=server.contact, **ss.LECTURE_PRESETS[name])
     show_settings(session.panels, session.settings)
 
 

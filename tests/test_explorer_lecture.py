@@ -69,3 +69,23 @@ def test_the_file_is_shipped_with_the_package(path):
     patterns = tomllib.loads(text)["tool"]["setuptools"]["package-data"]["assets"]
     relative = path.relative_to(path.parent.parent)
     assert any(relative.match(p) for p in patterns), (relative, patterns)
+
+
+def test_a_lecture_preset_restores_the_servers_tyre_contact_that_the_tab_had_changed():
+    """A tab switched to unilateral tyres, then a paper case chosen: the case runs with the server's contact
+    model (bilateral, the paper's), as the README says — not the tab's — and the control shows it."""
+    from waiting import wait_until
+
+    from explorer import controls
+    from explorer_clients import one_client
+
+    name = next(n for n in ss.LECTURE_PRESETS if n.startswith("Paper: simply supported 15 m, 2-axle, class B"))
+    with one_client() as (app, session, stop, client):
+        session.request(contact="unilateral")
+        wait_until(lambda: session.run_settings is not None and session.run_settings.contact == "unilateral",
+                   what="the unilateral run on screen")
+        controls.choose_preset(session, name)
+        wait_until(lambda: session.run_settings is not None and session.run_settings.speed_kmh == 80.0
+                   and session.run_settings.spans == (15.0,), what="the preset's run on screen")
+        assert session.settings.contact == session.run_settings.contact == app.settings.contact == "bilateral"
+        assert session.panels.contact.value == "bilateral"
