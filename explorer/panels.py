@@ -208,14 +208,15 @@ def factors_markdown(run: ScenarioRun, profile: int | None = None, reference: cm
     contact = ", ".join(f"{v / 1e3:.0f}" for v in f.min_contact_force[0])
     lost = bool(np.any(f.min_contact_force[0] <= 0))
     lines = [
-        f"**Run**: {sc.vehicle.name} on {sc.bridge.name} at {sc.speed_kmh:.0f} km/h, road {road}"
+        f"**Run**: {sc.vehicle.name} on {sc.bridge.name} at {sc.speed_kmh:.0f} km/h, road {road}, {sc.contact} tyres"
         f" — {run.result.n_steps} steps, {run.elapsed_s * 1e3:.0f} ms",
         f"Factors: {rows}",
         *([cmp.readout_line(reference)] if reference is not None else []),
-        f"Max sagging {float(f.max_total_sagging[0]) / 1e3:.1f} kN·m at x = {float(f.max_total_sagging_x[0]):.2f} m",
+        f"Max sagging {float(f.max_total_sagging[0]) / 1e3:.1f} kN·m at the section x = "
+        f"{float(f.max_total_sagging_x[0]):.2f} m",
     ]
     if sc.bridge.is_continuous:
-        lines.append(f"Max hogging {float(f.max_total_hogging[0]) / 1e3:.1f} kN·m at "
+        lines.append(f"Max hogging {float(f.max_total_hogging[0]) / 1e3:.1f} kN·m at the section "
                      f"x = {float(f.max_total_hogging_x[0]):.2f} m")
     lines.append(f"Min contact force per axle (kN): {contact}")
     lines.append("**LOSS OF CONTACT** (total tyre force ≤ 0, wheel shown red)" if lost else "Contact: kept on every axle")

@@ -196,3 +196,18 @@ def test_home_view_shows_a_bridge_of_any_length_whole_in_the_canvas_the_panels_l
     (x0, y0), (xm, _), (x1, y1) = pixel(0.0), pixel(length / 2), pixel(length)
     assert 0 < x0 < xm < x1 < visible * width and 0 < y0 < height and 0 < y1 < height
     assert x1 - x0 > 0.75 * visible * width * length / (length + 2 * geo.HOME_MARGIN_M)
+
+
+@pytest.mark.parametrize("contact", ["bilateral", "unilateral"])
+def test_the_readout_names_the_tyre_contact_and_says_the_largest_moments_are_at_sections(contact):
+    """The Results readout's first line names the contact model (a bilateral and a unilateral run over the
+    same road otherwise read the same), and the largest moments' x is that of a section of the beam."""
+    from explorer.panels import factors_markdown
+
+    run = run_scenario(Scenario(load_bridge("continuous-2x15"), load_vehicle("2-axle"), speed=80 * KMH,
+                                road=RoadSpec(roughness="B", seed=1), approach=10.0, contact=contact))
+    text = factors_markdown(run)
+    first = text.split("\n\n")[0]
+    assert first.startswith("**Run**: 2-axle on continuous-2x15 at 80 km/h, road ") and f", {contact} tyres — " in first
+    assert "Max sagging " in text and " kN·m at the section x = " in text
+    assert "Max hogging " in text
