@@ -19,7 +19,7 @@ from engine.validation import parse_number, within
 
 from . import scene as geo
 from . import session as ss
-from .panels import DECK_EXAGGERATION, ROAD_EXAGGERATION, X_AXES, Panels, rate_value, scale_values
+from .panels import DECK_EXAGGERATION, EVENTS_PROMPT, ROAD_EXAGGERATION, X_AXES, Panels, rate_value, scale_values
 from .streaming import home_camera
 
 SLOW_MOTION_RATE = 0.1   # × : a loss of contact chosen in the list plays at this rate …
@@ -280,6 +280,7 @@ def wire(session) -> None:
             # Play then shows the flight in slow motion, and the user's rate after it
             session.playback.slow_down(chosen["t_start"] - SLOW_MOTION_PAD_S, chosen["t_end"] + SLOW_MOTION_PAD_S,
                                        SLOW_MOTION_RATE)
+            p.events.value = EVENTS_PROMPT   # so that the same flight can be chosen again (a programmatic value: no event)
 
     @p.home.on_click
     def _(event) -> None:

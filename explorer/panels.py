@@ -60,6 +60,8 @@ def contact_series(run: ScenarioRun, idx: np.ndarray) -> tuple[np.ndarray, ...]:
 
 
 NO_EVENTS = "none in this run"
+EVENTS_PROMPT = "choose one to go there"   # the list's first entry, shown again after each choice: any flight,
+                                           # the same one too, can be chosen (again) at any time
 MAX_EVENTS = 50          # events listed in the Loss of contact dropdown (the earliest)
 
 
@@ -586,7 +588,7 @@ class Panels:
     def show_events(self, run: ScenarioRun) -> dict[str, dict]:
         """List ``run``'s losses of contact in the dropdown (the first :data:`MAX_EVENTS`); returns label → event."""
         events = {event_label(e): e for e in contact_events(run)[:MAX_EVENTS]}
-        labels = tuple(events) or (NO_EVENTS,)
+        labels = (EVENTS_PROMPT, *events) if events else (NO_EVENTS,)
         self.events.options = labels
         self.events.value = labels[0]
         return events

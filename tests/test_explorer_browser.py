@@ -529,11 +529,19 @@ def test_loss_of_contact_is_highlighted(tab):
     # the Loss of contact list: every flight of every axle (the engine's lift-off intervals), in time order;
     # choosing one in the page goes there, paused, with that wheel drawn lifted
     from engine.simulation import lift_off_intervals
-    from explorer.panels import MAX_EVENTS, event_label
+    from explorer.panels import EVENTS_PROMPT, MAX_EVENTS, event_label
 
     flights = sorted(({"axle": i + 1, **e} for i, axle in enumerate(lift_off_intervals(run.result)) for e in axle),
                      key=lambda e: (e["t_start"], e["axle"]))
-    assert tuple(session.panels.events.options) == tuple(event_label(e) for e in flights[:MAX_EVENTS])
+    assert tuple(session.panels.events.options) == (EVENTS_PROMPT, *(event_label(e) for e in flights[:MAX_EVENTS]))
+    # the first flight too (the list shows its prompt, not a flight, so every entry is a choice), and again
+    first = flights[0]
+    for _ in range(2):
+        choose(page, "Loss of contact", event_label(first))
+        wait_for(lambda: not session.playback.playing and session.playback.t == first["t_start"]
+                 and session.panels.events.value == EVENTS_PROMPT, what="the playback at the first lift-off")
+        page.get_by_role("button", name="Restart").click()       # elsewhere, so that the second choice moves it
+        wait_for(lambda: session.playback.t != first["t_start"], what="the playback away from the lift-off")
     chosen = flights[min(2, len(flights) - 1)]
     choose(page, "Loss of contact", event_label(chosen))
     wait_for(lambda: not session.playback.playing and session.playback.t == chosen["t_start"],
